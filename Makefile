@@ -1,0 +1,30 @@
+# FreeMotion: `make demo` and `make test` work on a fresh machine (they create .venv first).
+PYTHON ?= python3
+VENV ?= .venv
+PY := $(VENV)/bin/python
+STAMP := $(VENV)/.installed
+# CPU-only pins for CI; a GPU user can pass CONSTRAINTS= to keep their own torch build.
+CONSTRAINTS ?= -c constraints/ci.txt
+export MUJOCO_GL ?= egl
+
+.PHONY: setup demo test bench clean
+
+$(STAMP): pyproject.toml constraints/ci.txt
+	$(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install -q -e '.[tracker,test]' $(CONSTRAINTS)
+	touch $(STAMP)
+
+setup: $(STAMP)
+
+demo: setup
+	$(VENV)/bin/freemotion demo --out out/demo
+
+test: setup
+	$(PY) -m pytest -q -x -p no:cacheprovider
+
+bench: setup
+	$(VENV)/bin/freemotion bench commands --json
+	$(VENV)/bin/freemotion bench render --json
+
+clean:
+	rm -rf $(VENV) out

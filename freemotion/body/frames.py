@@ -1,0 +1,58 @@
+"""Every change of axes in FreeMotion lives here.
+
+Three frames are used:
+
+* **MuJoCo world** (``mj``): +Z up, the humanoid starts at the origin facing +X, its left on +Y.
+  Simulation, kinematics and rendering work here.
+* **Agent frame** (``agent``): the paper's frame shown to the MLLM: +Y up, +Z the humanoid's
+  initial forward (red arrow), +X its initial left (green arrow). It is also SMPL's own frame and
+  the Y-up frame of the BVH, HumanML3D and SMPL exports.
+
+The two are a cyclic permutation of axes (a proper rotation): agent (x, y, z) = mj (y, z, x).
+Both share the origin: the ground point under the initial pelvis.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+#: ``p_mj = MJ_FROM_AGENT @ p_agent``.
+MJ_FROM_AGENT = np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
+AGENT_FROM_MJ = MJ_FROM_AGENT.T
+
+#: Names of the arrows drawn in the pictures, in the MuJoCo frame.
+GREEN_ARROW_MJ = MJ_FROM_AGENT @ np.array([1.0, 0.0, 0.0])  # agent +X (the humanoid's left)
+RED_ARROW_MJ = MJ_FROM_AGENT @ np.array([0.0, 0.0, 1.0])  # agent +Z (its initial forward)
+UP_MJ = np.array([0.0, 0.0, 1.0])
+
+
+def agent_to_mj(p: np.ndarray) -> np.ndarray:
+    """Points or vectors (..., 3) from the agent frame to the MuJoCo frame."""
+    return np.asarray(p, dtype=float) @ AGENT_FROM_MJ
+
+
+def mj_to_agent(p: np.ndarray) -> np.ndarray:
+    """Points or vectors (..., 3) from the MuJoCo frame to the agent frame."""
+    return np.asarray(p, dtype=float) @ MJ_FROM_AGENT
+
+
+def rotmat_agent_to_mj(r: np.ndarray) -> np.ndarray:
+    """Rotation matrices (..., 3, 3) expressed in the agent frame -> MuJoCo frame."""
+    return MJ_FROM_AGENT @ np.asarray(r, dtype=float) @ AGENT_FROM_MJ
+
+
+def rotmat_mj_to_agent(r: np.ndarray) -> np.ndarray:
+    """Rotation matrices (..., 3, 3) expressed in the MuJoCo frame -> agent frame."""
+    return AGENT_FROM_MJ @ np.asarray(r, dtype=float) @ MJ_FROM_AGENT
+
+
+def quat_wxyz_to_xyzw(q: np.ndarray) -> np.ndarray:
+    """MuJoCo (w, x, y, z) to scipy (x, y, z, w)."""
+    q = np.asarray(q, dtype=float)
+    return np.concatenate([q[..., 1:], q[..., :1]], axis=-1)
+
+
+def quat_xyzw_to_wxyz(q: np.ndarray) -> np.ndarray:
+    """scipy (x, y, z, w) to MuJoCo (w, x, y, z)."""
+    q = np.asarray(q, dtype=float)
+    return np.concatenate([q[..., 3:], q[..., :3]], axis=-1)

@@ -1,0 +1,125 @@
+"""Forward kinematics of a :class:`~freemotion.body.pose.Pose`, computed by MuJoCo.
+
+:class:`KinematicModel` owns one ``MjModel``/``MjData`` of the humanoid (no actuators, no scene)
+and the index maps between poses and ``qpos``. It is the single place where a pose becomes joint
+positions; IK, rendering, exports and metrics all call it.
+"""
+
+from __future__ import annotations
+
+import os
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+import mujoco  # noqa: E402
+import numpy as np  # noqa: E402
+
+from freemotion.body.frames import mj_to_agent  # noqa: E402
+from freemotion.body.mjcf import ROOT_JOINT, humanoid_xml  # noqa: E402
+from freemotion.body.pose import Pose  # noqa: E402
+from freemotion.body.skeleton import SKELETON, Skeleton  # noqa: E402
+
+
+class QposLayout:
+    """Maps between :class:`Pose` and a model's ``qpos``/``qvel`` for the humanoid's joints.
+
+    Works for any model that contains the humanoid (a scene may add other joints)."""
+
+    def __init__(self, model: mujoco.MjModel, skeleton: Skeleton = SKELETON):
+        self.skeleton = skeleton
+        root = model.joint(ROOT_JOINT)
+        self.root_qpos = int(root.qposadr[0])
+        self.root_dof = int(root.dofadr[0])
+        adr = np.zeros((len(skeleton.joints) - 1, 3), dtype=int)
+        dof = np.zeros_like(adr)
+        for i, j in enumerate(skeleton.joints[1:]):
+            for k, axis in enumerate(j.hinge_order):
+                jid = model.joint(f"{j.name}_{axis}")
+                adr[i, k] = int(jid.qposadr[0])
+                dof[i, k] = int(jid.dofadr[0])
+        self.hinge_qpos = adr
+        self.hinge_dof = dof
+        self.body_ids = np.array([model.body(n).id for n in skeleton.names])
+
+    def pose_to_qpos(self, pose: Pose, qpos: np.ndarray) -> None:
+        """Write ``pose`` into ``qpos`` in place."""
+        qpos[self.root_qpos:self.root_qpos + 3] = pose.root_pos
+        qpos[self.root_qpos + 3:self.root_qpos + 7] = pose.root_quat
+        qpos[self.hinge_qpos] = pose.angles
+
+    def qpos_to_pose(self, qpos: np.ndarray) -> Pose:
+        return Pose(qpos[self.root_qpos:self.root_qpos + 3].copy(),
+                    qpos[self.root_qpos + 3:self.root_qpos + 7].copy(),
+                    qpos[self.hinge_qpos].copy())
+
+
+class KinematicModel:
+    """The humanoid alone, for forward kinematics and Jacobians (MuJoCo frame, metres)."""
+
+    def __init__(self, skeleton: Skeleton = SKELETON):
+        self.skeleton = skeleton
+        self.model = mujoco.MjModel.from_xml_string(humanoid_xml(actuators=False, skeleton=skeleton))
+        self.data = mujoco.MjData(self.model)
+        self.layout = QposLayout(self.model, skeleton)
+        self._pose: Pose | None = None
+
+    def set_pose(self, pose: Pose) -> None:
+        """Load a pose and run forward kinematics."""
+        self.layout.pose_to_qpos(pose, self.data.qpos)
+        mujoco.mj_kinematics(self.model, self.data)
+        self._pose = pose
+
+    def joint_positions(self, pose: Pose | None = None) -> np.ndarray:
+        """(24, 3) joint positions in the MuJoCo world frame for ``pose`` (or the loaded one)."""
+        if pose is not None:
+            self.set_pose(pose)
+        return self.data.xpos[self.layout.body_ids].copy()
+
+    def joint_positions_agent(self, pose: Pose | None = None) -> np.ndarray:
+        """(24, 3) joint positions in the agent frame (+Y up, +Z initial forward, +X left)."""
+        return mj_to_agent(self.joint_positions(pose))
+
+    def body_rotations(self, pose: Pose | None = None) -> np.ndarray:
+        """(24, 3, 3) world rotation of each joint's body, MuJoCo frame."""
+        if pose is not None:
+            self.set_pose(pose)
+        return self.data.xmat[self.layout.body_ids].reshape(-1, 3, 3).copy()
+
+    def site_position(self, name: str) -> np.ndarray:
+        """World position of a site (a joint or an end site such as ``left_toes_tip``)."""
+        return self.data.site(name).xpos.copy()
+
+    def lowest_point(self, pose: Pose | None = None) -> float:
+        """Lowest world z (metres) over all of the humanoid's geometry, exact for its
+        capsules, spheres and boxes."""
+        if pose is not None:
+            self.set_pose(pose)
+        return float(lowest_geom_point(self.model, self.data))
+
+    def positions_batch(self, poses: list[Pose]) -> np.ndarray:
+        """(T, 24, 3) joint positions for many poses, MuJoCo frame."""
+        return np.stack([self.joint_positions(p) for p in poses])
+
+
+def lowest_geom_point(model: mujoco.MjModel, data: mujoco.MjData,
+                      geom_ids: np.ndarray | None = None) -> float:
+    """Lowest world z over the given geoms (default: all that belong to a body other than the
+    world), exact for spheres, capsules, boxes and ellipsoids' bounding boxes."""
+    if geom_ids is None:
+        geom_ids = np.flatnonzero(model.geom_bodyid > 0)
+    low = np.inf
+    for g in geom_ids:
+        t = int(model.geom_type[g])
+        size = model.geom_size[g]
+        pos = data.geom_xpos[g]
+        mat = data.geom_xmat[g].reshape(3, 3)
+        if t == int(mujoco.mjtGeom.mjGEOM_SPHERE):
+            z = pos[2] - size[0]
+        elif t == int(mujoco.mjtGeom.mjGEOM_CAPSULE):
+            z = pos[2] - abs(mat[2, 2]) * size[1] - size[0]
+        elif t in (int(mujoco.mjtGeom.mjGEOM_BOX), int(mujoco.mjtGeom.mjGEOM_ELLIPSOID)):
+            z = pos[2] - float(np.abs(mat[2, :]) @ size[:3])
+        else:
+            z = pos[2] - model.geom_rbound[g]
+        low = min(low, z)
+    return float(low)
