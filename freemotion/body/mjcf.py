@@ -30,6 +30,21 @@ ROOT_JOINT = "root"
 
 
 @dataclass(frozen=True)
+class ModelParts:
+    """MJCF fragments a scene adds around the humanoid: inside ``<asset>``, inside
+    ``<worldbody>``, and top-level elements after them (``<contact>``, ``<visual>`` …)."""
+
+    asset_xml: str = ""
+    worldbody_xml: str = ""
+    extra_xml: str = ""
+
+    def __add__(self, other: "ModelParts") -> "ModelParts":
+        return ModelParts(self.asset_xml + other.asset_xml,
+                          self.worldbody_xml + other.worldbody_xml,
+                          self.extra_xml + other.extra_xml)
+
+
+@dataclass(frozen=True)
 class RestLayout:
     """Rest positions in the MuJoCo frame with the sole plane at z = 0 and the pelvis above the
     origin. ``joints`` is (24, 3); ``landmarks`` maps every joint and end site to its position."""
@@ -132,19 +147,18 @@ _END_SITE_OWNERS = {
 
 
 def humanoid_xml(
+    parts: ModelParts | None = None,
     *,
     actuators: bool = True,
-    asset_xml: str = "",
-    worldbody_xml: str = "",
-    extra_xml: str = "",
     timestep: float = 1.0 / 120.0,
     skeleton: Skeleton = SKELETON,
 ) -> str:
     """The MJCF document of the humanoid (standing at its rest layout) plus optional scene parts.
 
-    ``asset_xml``/``worldbody_xml`` are inserted into ``<asset>``/``<worldbody>``; ``extra_xml``
-    after them (e.g. ``<contact>`` or ``<visual>`` elements). ``timestep`` is in seconds.
+    ``parts`` are inserted into ``<asset>``/``<worldbody>`` and at the end of the document.
+    ``timestep`` is in seconds.
     """
+    parts = parts or ModelParts()
     layout = rest_layout(skeleton)
     root = ET.Element("mujoco", {"model": "freemotion_humanoid"})
     ET.SubElement(root, "compiler", {"angle": "radian", "autolimits": "true"})
@@ -158,10 +172,10 @@ def humanoid_xml(
     act = ET.SubElement(root, "actuator") if actuators else None
     _add_body(world, skeleton.joints[0], skeleton, layout, act)
     text = ET.tostring(root, encoding="unicode")
-    if asset_xml:
-        text = text.replace("<asset />", f"<asset>{asset_xml}</asset>", 1)
-    if worldbody_xml:
-        text = text.replace("<worldbody>", f"<worldbody>{worldbody_xml}", 1)
-    if extra_xml:
-        text = text.replace("</mujoco>", f"{extra_xml}</mujoco>", 1)
+    if parts.asset_xml:
+        text = text.replace("<asset />", f"<asset>{parts.asset_xml}</asset>", 1)
+    if parts.worldbody_xml:
+        text = text.replace("<worldbody>", f"<worldbody>{parts.worldbody_xml}", 1)
+    if parts.extra_xml:
+        text = text.replace("</mujoco>", f"{parts.extra_xml}</mujoco>", 1)
     return text

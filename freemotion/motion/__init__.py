@@ -1,0 +1,1 @@
+"""Motion clips: the Clip type, interpolation, import/export, plausibility metrics."""

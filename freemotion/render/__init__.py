@@ -1,0 +1,1 @@
+"""freemotion.render"""
