@@ -52,6 +52,9 @@ def _overlaps(a: tuple, b: tuple) -> bool:
     return a[0] < b[2] and b[0] < a[2] and a[1] < b[3] and b[1] < a[3]
 
 
+_NEAR_CANDIDATES = 6  # the first six places touch the point; the rest are a line away
+
+
 def _area(a: tuple, b: tuple) -> float:
     w = min(a[2], b[2]) - max(a[0], b[0])
     h = min(a[3], b[3]) - max(a[1], b[1])
@@ -59,9 +62,10 @@ def _area(a: tuple, b: tuple) -> float:
 
 
 def _place(draw: ImageDraw.ImageDraw, font, stroke: int, lab: Label, r: float, size: int,
-           placed: list[tuple]) -> tuple[tuple, tuple[float, float]]:
+           placed: list[tuple]) -> tuple[tuple, tuple[float, float], bool]:
     """The text box and anchor for ``lab``: right of the point, else left, above or below it,
-    whichever overlaps the labels already placed the least (text never drifts away)."""
+    whichever overlaps the labels already placed the least (text never drifts away). The flag
+    says the text sits a line away from its point (it then gets a leader line)."""
     w_box = draw.textbbox((0, 0), lab.text, font=font, stroke_width=stroke)
     tw, th = w_box[2] - w_box[0], w_box[3] - w_box[1]
     gap = r + 2
@@ -72,16 +76,20 @@ def _place(draw: ImageDraw.ImageDraw, font, stroke: int, lab: Label, r: float, s
         (lab.u + gap, lab.v + gap),              # below right
         (lab.u - gap - tw, lab.v - gap - th),    # above left
         (lab.u - gap - tw, lab.v + gap),         # below left
+        (lab.u + gap, lab.v - gap - 2 * th),     # further above/below, right and left
+        (lab.u + gap, lab.v + gap + th),
+        (lab.u - gap - tw, lab.v - gap - 2 * th),
+        (lab.u - gap - tw, lab.v + gap + th),
     ]
     best = None
-    for x, y in candidates:
+    for k, (x, y) in enumerate(candidates):
         box = draw.textbbox((x, y), lab.text, font=font, stroke_width=stroke)
         cost = sum(_area(box, p) for p in placed)
         if best is None or cost < best[0]:
-            best = (cost, box, (x, y))
+            best = (cost, box, (x, y), k >= _NEAR_CANDIDATES)
         if cost == 0.0:
             break
-    return best[1], best[2]
+    return best[1], best[2], best[3]
 
 
 def draw_labels(image: np.ndarray, labels: list[Label]) -> np.ndarray:
@@ -101,8 +109,12 @@ def draw_labels(image: np.ndarray, labels: list[Label]) -> np.ndarray:
         if lab.marker:
             draw.ellipse((lab.u - r, lab.v - r, lab.u + r, lab.v + r), fill=lab.rgb,
                          outline=lab.stroke_rgb, width=max(1, stroke // 2 + 1))
-        box, at = _place(draw, font, stroke, lab, r, size, placed)
+        box, at, far = _place(draw, font, stroke, lab, r, size, placed)
         placed.append(box)
+        if far:
+            x = box[0] if box[0] > lab.u else box[2]
+            y = box[3] if box[3] < lab.v else box[1]
+            draw.line((lab.u, lab.v, x, y), fill=lab.stroke_rgb, width=max(1, stroke))
         draw.text(at, lab.text, font=font, fill=lab.rgb, stroke_width=stroke,
                   stroke_fill=lab.stroke_rgb)
     return np.asarray(pil)

@@ -100,6 +100,8 @@ class Renderer:
         self.layout = QposLayout(self.model)
         self._pelvis_body = int(self.layout.body_ids[0])
         self._key_light = self.model.light("fm_key").id
+        self._planes = set(np.flatnonzero(
+            self.model.geom_type == mujoco.mjtGeom.mjGEOM_PLANE).tolist())
         self._site_ids = {n: self.model.site(n).id for n in LABEL_NAMES}
         self._renderer: mujoco.Renderer | None = mujoco.Renderer(
             self.model, height=self.height, width=self.width)
@@ -180,7 +182,8 @@ class Renderer:
         r.update_scene(self.data, camera=cam, scene_option=self._option)
         scene = r.scene
         self._place_key_light(scene, pelvis)
-        arrows = self.arrows.segments(pelvis) if self.arrows is not None else []
+        self._planes_cast_no_shadow(scene)
+        arrows = self.arrows.segments(pelvis, camera.azimuth_deg) if self.arrows is not None else []
         for tail, tip, rgba, _ in arrows:
             self._add_arrow(scene, tail, tip, rgba, self.arrows.radius)
         img = r.render()
@@ -219,7 +222,8 @@ class Renderer:
 
     # --- scene edits after update_scene ---------------------------------------------------
     def _place_key_light(self, scene: mujoco.MjvScene, pelvis: np.ndarray) -> None:
-        """Keep the shadow-casting light above the humanoid wherever it walks."""
+        """Keep the shadow-casting light (and so its shadow map) over the humanoid wherever it
+        walks."""
         for i in range(scene.nlight):
             light = scene.lights[i]
             if light.id == self._key_light:
@@ -228,6 +232,13 @@ class Renderer:
                 light.pos[:] = pos
                 light.dir[:] = d / np.linalg.norm(d)
                 light.castshadow = self.shadows
+
+    def _planes_cast_no_shadow(self, scene: mujoco.MjvScene) -> None:
+        """A plane can only shadow itself; in Mesa that shows as speckled "shadow acne"."""
+        for i in range(scene.ngeom):
+            g = scene.geoms[i]
+            if g.objtype == mujoco.mjtObj.mjOBJ_GEOM and g.objid in self._planes:
+                g.castshadow = False
 
     @staticmethod
     def _add_arrow(scene: mujoco.MjvScene, tail: np.ndarray, tip: np.ndarray,

@@ -8,7 +8,9 @@ pure red and green, so each can be found in a picture.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 
@@ -26,36 +28,73 @@ GROUND_HALF_M = 30.0
 SKY_TOP_RGB = (0.55, 0.68, 0.85)
 SKY_BOTTOM_RGB = (0.93, 0.94, 0.96)
 
-#: Key light (casts the shadows): offset from the pelvis' ground point (metres, MuJoCo frame);
-#: the renderer moves it with the humanoid and aims it at the pelvis.
+#: Key light (directional, casts the shadows): its position relative to the pelvis' ground point
+#: (metres, MuJoCo frame); it shines from there toward the pelvis. The renderer moves it with the
+#: humanoid so the shadow map (which covers SHADOW_EXTENT_M around it) always holds the body.
 KEY_LIGHT_OFFSET_M = np.array([2.0, 1.2, 4.5])
-KEY_LIGHT_CUTOFF_DEG = 40.0
+#: Model extent (metres) written into <statistic>: sets the directional shadow map's coverage
+#: (times <map shadowclip>) and the clip planes (times znear/zfar).
+SHADOW_EXTENT_M = 5.0
 
 #: Arrow colours: pure, saturated, unlit (emission 1) so they stay pure in the picture.
 GREEN_RGBA = (0.0, 1.0, 0.0, 1.0)
 RED_RGBA = (1.0, 0.0, 0.0, 1.0)
 
 
+ArrowAnchor = Literal["view", "pelvis", "world"]
+
+
 @dataclass(frozen=True)
 class ArrowSpec:
     """The paper's coordinate arrows: green along agent +X (MuJoCo +Y, the initial left), red
-    along agent +Z (MuJoCo +X, the initial forward), lying just above the ground.
+    along agent +Z (MuJoCo +X, the initial forward), lying just above the ground. They show
+    *directions*; where their common tail sits is chosen by ``anchor``:
 
-    ``origin`` (MuJoCo frame, metres) is their common tail: fixed in the world, or, with
-    ``follow=True``, an offset from the ground point under the current pelvis. ``length`` and
-    ``radius`` are in metres; ``text`` writes "+X"/"+Z" next to the tips."""
+    * ``"view"`` (default): on the ground beside the humanoid's feet, ``view_offset`` =
+      (metres toward the camera, metres to the picture's left) from the ground point under the
+      pelvis, so both arrows stay in the picture whatever the camera azimuth and wherever the
+      humanoid walks;
+    * ``"pelvis"``: ``origin`` (x, y) added to the ground point under the pelvis;
+    * ``"world"``: fixed at ``origin`` (x, y) near the humanoid's start.
 
-    origin: tuple[float, float, float] = (0.45, -0.65, 0.03)
-    length: float = 0.6
-    radius: float = 0.03
-    follow: bool = False
+    ``height`` (m) is the tail's z; ``length``/``radius`` in metres; ``text`` writes "+X"/"+Z"
+    next to the tips."""
+
+    anchor: ArrowAnchor = "view"
+    view_offset: tuple[float, float] = (0.0, 0.7)
+    origin: tuple[float, float] = (0.45, -0.65)
+    height: float = 0.03
+    length: float = 0.5
+    radius: float = 0.028
     text: bool = True
 
-    def segments(self, pelvis: np.ndarray) -> list[tuple[np.ndarray, np.ndarray, tuple, str]]:
+    def __post_init__(self) -> None:
+        if self.anchor not in ("view", "pelvis", "world"):
+            raise ValueError(f"arrow anchor must be 'view', 'pelvis' or 'world', "
+                             f"got {self.anchor!r}")
+        if not (self.length > 0 and self.radius > 0):
+            raise ValueError(f"arrow length and radius must be > 0 m, got {self.length}, "
+                             f"{self.radius}")
+
+    def tail(self, pelvis: np.ndarray, azimuth_deg: float) -> np.ndarray:
+        """The arrows' common tail (3,), MuJoCo frame, for a pelvis at ``pelvis`` and a camera
+        at ``azimuth_deg`` (see :class:`~freemotion.render.camera.CameraState`)."""
+        pelvis = np.asarray(pelvis, dtype=float)
+        if self.anchor == "world":
+            xy = np.asarray(self.origin, dtype=float)
+        elif self.anchor == "pelvis":
+            xy = pelvis[:2] + np.asarray(self.origin, dtype=float)
+        else:
+            a = math.radians(azimuth_deg)
+            toward = np.array([math.cos(a), math.sin(a)])  # pelvis -> camera
+            left = np.array([math.sin(a), -math.cos(a)])  # the picture's left, on the ground
+            xy = pelvis[:2] + self.view_offset[0] * toward + self.view_offset[1] * left
+        return np.array([xy[0], xy[1], self.height])
+
+    def segments(self, pelvis: np.ndarray,
+                 azimuth_deg: float) -> list[tuple[np.ndarray, np.ndarray, tuple, str]]:
         """``(tail, tip, rgba, text)`` for each arrow, MuJoCo frame."""
-        tail = np.asarray(self.origin, dtype=float).copy()
-        if self.follow:
-            tail[:2] += np.asarray(pelvis, dtype=float)[:2]
+        tail = self.tail(pelvis, azimuth_deg)
         return [(tail, tail + self.length * GREEN_ARROW_MJ, GREEN_RGBA, "+X"),
                 (tail, tail + self.length * RED_ARROW_MJ, RED_RGBA, "+Z")]
 
@@ -73,11 +112,11 @@ def look_parts(width: int, height: int, *, shadow_size: int, offsamples: int,
         f'rgb2="{_f(SKY_BOTTOM_RGB)}" width="64" height="64"/>'
     )
     world = (
-        f'<light name="fm_key" pos="{_f(KEY_LIGHT_OFFSET_M)}" dir="0 0 -1" castshadow="true" '
-        f'cutoff="{KEY_LIGHT_CUTOFF_DEG}" exponent="1" diffuse="0.75 0.75 0.75" '
-        'specular="0.15 0.15 0.15"/>'
-        '<light name="fm_fill" pos="-3 -2 4" dir="0.6 0.4 -0.7" directional="true" '
-        'castshadow="false" diffuse="0.3 0.3 0.3" specular="0 0 0"/>'
+        f'<light name="fm_key" type="directional" pos="{_f(KEY_LIGHT_OFFSET_M)}" '
+        f'dir="{_f(-KEY_LIGHT_OFFSET_M / np.linalg.norm(KEY_LIGHT_OFFSET_M))}" castshadow="true" '
+        'diffuse="0.7 0.7 0.7" specular="0.15 0.15 0.15"/>'
+        '<light name="fm_fill" type="directional" pos="-3 -2 4" dir="0.6 0.4 -0.7" '
+        'castshadow="false" diffuse="0.25 0.25 0.25" specular="0 0 0"/>'
     )
     if ground:
         n = GRID_TEXELS_PER_CELL
@@ -96,8 +135,9 @@ def look_parts(width: int, height: int, *, shadow_size: int, offsamples: int,
         f'<global offwidth="{width}" offheight="{height}" fovy="{fovy_deg:.6g}"/>'
         f'<quality shadowsize="{shadow_size}" offsamples="{offsamples}"/>'
         '<headlight ambient="0.35 0.35 0.35" diffuse="0.25 0.25 0.25" specular="0 0 0"/>'
-        '<map znear="0.01" zfar="60" shadowclip="1"/>'
+        '<map znear="0.01" zfar="15" shadowclip="1"/>'
         '<rgba haze="0.93 0.94 0.96 1"/>'
         "</visual>"
+        f'<statistic extent="{SHADOW_EXTENT_M}" center="0 0 0.9"/>'
     )
     return ModelParts(asset_xml=asset, worldbody_xml=world, extra_xml=extra)
