@@ -27,7 +27,15 @@ from .errors import (
 )
 from .fingerprint import fingerprint
 from .redact import redact, register_secret
-from .registry import Backend, BackendFactory, backends, create_model, parse_spec, register_backend
+from .registry import (
+    Backend,
+    BackendFactory,
+    backends,
+    create_model,
+    parse_spec,
+    register_backend,
+    unregister_backend,
+)
 from .replay import ReplayModel, response_record
 from .types import Completion, GenerationParams, Message
 
@@ -48,6 +56,7 @@ __all__ = [
     "config_file_path",
     "create_model",
     "register_backend",
+    "unregister_backend",
     "backends",
     "parse_spec",
     "Backend",

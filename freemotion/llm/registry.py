@@ -19,7 +19,7 @@ from .cache import CachedModel
 from .config import LLMConfig
 from .errors import LLMConfigError
 
-__all__ = ["BackendFactory", "Backend", "register_backend", "backends", "parse_spec", "create_model"]
+__all__ = ["BackendFactory", "Backend", "register_backend", "unregister_backend", "backends", "parse_spec", "create_model"]
 
 #: Builds a model from the spec's argument (the text after the first ``:``, or ``None``) and the config.
 BackendFactory = Callable[[str | None, LLMConfig], ChatModel]
@@ -61,6 +61,12 @@ def register_backend(prefix: str, factory: BackendFactory, *, cacheable: bool = 
         raise LLMConfigError(f"a backend prefix must match {_PREFIX_PATTERN.pattern}; got {prefix!r}")
     with _lock:
         _backends[prefix] = Backend(prefix, factory, cacheable, usage or prefix)
+
+
+def unregister_backend(prefix: str) -> None:
+    """Remove the backend of *prefix*, if any (for tests that register temporary backends)."""
+    with _lock:
+        _backends.pop(prefix, None)
 
 
 def backends() -> dict[str, Backend]:
