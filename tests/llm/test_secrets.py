@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import traceback
+from dataclasses import replace
 from pathlib import Path
 
 import pytest
@@ -55,7 +56,7 @@ def test_key_from_the_config_file_is_masked_even_without_sk_shape(llm_server, cl
     path.write_text(f'llm = "openai:m"\n[openai]\nbase_url = "{llm_server.openai_base_url}"\napi_key = "{secret}"\n')
     config, _ = resolve_config(None, cli_no_cache=True)
     llm_server.script(echo_key(401))
-    model = create_model(config=LLMConfig(**{**config.__dict__, "retry_max_delay_s": 0.01}))
+    model = create_model(config=replace(config, retry_max_delay_s=0.01))
     with pytest.raises(LLMError) as info:
         model.complete(ASK, P)
     assert llm_server.requests[0].api_key == secret
@@ -84,7 +85,7 @@ def test_transport_failures_never_show_the_key(llm_server, fault, free_port):
 
 def test_cache_files_hold_no_key(llm_server, monkeypatch, tmp_path):
     monkeypatch.setenv("OPENAI_API_KEY", FAKE_API_KEY)
-    llm_server.script([f"the answer"])
+    llm_server.script(["the answer"])
     model = create_model("openai:m", config=llm_server.llm_config("openai:m", cache=True, cache_dir=tmp_path / "c"))
     model.complete(ASK, P)
     files = [p for p in Path(tmp_path / "c").rglob("*") if p.is_file()]
