@@ -15,11 +15,11 @@ import os
 import time
 from collections.abc import Sequence
 from typing import Any
-from urllib.parse import urlsplit
 
 import anthropic
 
 from .base import ChatModel
+from .endpoints import check_base_url, host_of
 from .errors import LLMConfigError, LLMResponseError
 from .retries import describe, translate_sdk_error, with_delay_cap
 from .types import Completion, GenerationParams, Message
@@ -49,7 +49,7 @@ _KEY_HINT = (
 
 
 def _is_anthropic_host(base_url: str) -> bool:
-    return (urlsplit(base_url).hostname or "").lower() == "api.anthropic.com"
+    return host_of(base_url) == "api.anthropic.com"
 
 
 def _blocks(message: Message) -> list[dict[str, Any]]:
@@ -116,7 +116,10 @@ class AnthropicChatModel(ChatModel):
             raise LLMConfigError("an Anthropic model spec needs a model name, e.g. anthropic:claude-sonnet-4-5")
         self.model = model
         self.name = name or f"anthropic:{model}"
-        self.base_url = (base_url or os.environ.get("ANTHROPIC_BASE_URL") or ANTHROPIC_DEFAULT_BASE_URL).rstrip("/")
+        self.base_url = check_base_url(
+            base_url or os.environ.get("ANTHROPIC_BASE_URL") or ANTHROPIC_DEFAULT_BASE_URL,
+            "ANTHROPIC_BASE_URL or base_url in the [anthropic] table of the config file",
+        )
         self.timeout_s = float(timeout_s)
         self.max_retries = int(max_retries)
         key = api_key or os.environ.get("ANTHROPIC_API_KEY")

@@ -20,6 +20,7 @@ from __future__ import annotations
 import io
 import re
 import sys
+import threading
 import time
 from collections.abc import Sequence
 from pathlib import Path
@@ -85,6 +86,7 @@ class HumanModel(ChatModel):
         self.name = name or f"human:{directory}"
         self._number = self._last_request_number()
         self._shown: list[Message] = []
+        self._lock = threading.Lock()  # one question at a time, even from several threads
 
     def _last_request_number(self) -> int:
         numbers = [int(m.group(1)) for p in self.directory.iterdir() if (m := _REQUEST_PATTERN.match(p.name))]
@@ -97,6 +99,10 @@ class HumanModel(ChatModel):
         return self.directory / f"reply_{number:04d}.txt"
 
     def complete(self, messages: Sequence[Message], params: GenerationParams) -> Completion:
+        with self._lock:
+            return self._ask(messages, params)
+
+    def _ask(self, messages: Sequence[Message], params: GenerationParams) -> Completion:
         self._number += 1
         number = self._number
         started = time.perf_counter()

@@ -16,6 +16,7 @@ from urllib.parse import urlsplit
 import openai
 
 from .base import ChatModel
+from .endpoints import check_base_url, host_of
 from .errors import LLMConfigError, LLMResponseError
 from .retries import describe, translate_sdk_error, with_delay_cap
 from .types import Completion, GenerationParams, Message
@@ -43,8 +44,7 @@ _OPENAI_KEY_HINT = (
 
 def is_openai_host(base_url: str) -> bool:
     """Whether *base_url* points to OpenAI's own API (where a real key is required)."""
-    host = (urlsplit(base_url).hostname or "").lower()
-    return host == "api.openai.com"
+    return host_of(base_url) == "api.openai.com"
 
 
 def resolve_ollama_base_url(base_url: str | None = None) -> str:
@@ -110,6 +110,7 @@ class OpenAIChatModel(ChatModel):
         retry_max_delay_s: the longest wait between retries (``None``: the SDK's backoff).
         provider: a human name for messages.
         key_hint: what to tell the user to set when the key is missing or rejected.
+        base_url_hint: what to tell the user to fix when the base URL is not a URL.
     """
 
     def __init__(
@@ -124,12 +125,16 @@ class OpenAIChatModel(ChatModel):
         retry_max_delay_s: float | None = None,
         provider: str = "OpenAI-compatible",
         key_hint: str = _OPENAI_KEY_HINT,
+        base_url_hint: str = "OPENAI_BASE_URL or base_url in the [openai] table of the config file",
     ) -> None:
         if not model:
             raise LLMConfigError("an OpenAI model spec needs a model name, e.g. openai:gpt-4o")
         self.model = model
         self.name = name or f"openai:{model}"
-        self.base_url = (base_url or os.environ.get("OPENAI_BASE_URL") or OPENAI_DEFAULT_BASE_URL).rstrip("/")
+        self.base_url = check_base_url(
+            base_url or os.environ.get("OPENAI_BASE_URL") or OPENAI_DEFAULT_BASE_URL,
+            base_url_hint,
+        )
         self.timeout_s = float(timeout_s)
         self.max_retries = int(max_retries)
         self.provider = provider

@@ -155,6 +155,7 @@ def _ollama(argument: str | None, config: LLMConfig) -> ChatModel:
         max_retries=config.max_retries,
         retry_max_delay_s=config.retry_max_delay_s,
         provider="Ollama",
+        base_url_hint="OLLAMA_HOST or base_url in the [ollama] table of the config file",
         key_hint="api_key in the [ollama] table of the FreeMotion config file (Ollama itself needs none)",
     )
 

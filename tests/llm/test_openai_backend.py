@@ -237,3 +237,9 @@ def test_ollama_base_url(monkeypatch, host, expected):
         monkeypatch.setenv("OLLAMA_HOST", host)
     assert resolve_ollama_base_url() == expected
     assert resolve_ollama_base_url("http://elsewhere:1/v1") == "http://elsewhere:1/v1"
+
+
+@pytest.mark.parametrize("bad", ["localhost:8000/v1", "ftp://host/v1", "http://", "http://host:notaport/v1"])
+def test_bad_base_url_is_a_config_error(bad):
+    with pytest.raises(LLMConfigError, match="base URL"):
+        create_model("openai:m", config=LLMConfig(spec="openai:m", base_url=bad, cache=False))
