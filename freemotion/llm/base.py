@@ -27,7 +27,7 @@ class ChatModel(ABC):
     def complete(self, messages: Sequence[Message], params: GenerationParams) -> Completion:
         """Answer the conversation *messages* (oldest first) sampled with *params*."""
 
-    def close(self) -> None:
+    def close(self) -> None:  # noqa: B027 - optional hook, not abstract
         """Release network clients or files. The default does nothing."""
 
     def __enter__(self) -> ChatModel:

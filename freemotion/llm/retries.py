@@ -30,7 +30,7 @@ C = TypeVar("C", bound=type)
 _DETAIL_LIMIT = 400
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def with_delay_cap(client_class: C, max_delay_s: float | None) -> C:
     """Return *client_class*, or a subclass whose every retry wait is at most *max_delay_s*.
 
@@ -42,16 +42,12 @@ def with_delay_cap(client_class: C, max_delay_s: float | None) -> C:
         return client_class
     cap = max(0.0, float(max_delay_s))
 
-    def _calculate_retry_timeout(self: Any, *args: Any, **kwargs: Any) -> float:
-        wait = super(capped, self)._calculate_retry_timeout(*args, **kwargs)  # type: ignore[misc]
-        return min(float(wait), cap)
+    class Capped(client_class):  # type: ignore[valid-type,misc]
+        def _calculate_retry_timeout(self, *args: Any, **kwargs: Any) -> float:
+            return min(float(super()._calculate_retry_timeout(*args, **kwargs)), cap)
 
-    capped = type(
-        f"{client_class.__name__}WithDelayCap",
-        (client_class,),
-        {"_calculate_retry_timeout": _calculate_retry_timeout, "__module__": __name__},
-    )
-    return capped  # type: ignore[return-value]
+    Capped.__name__ = Capped.__qualname__ = f"{client_class.__name__}WithDelayCap"
+    return Capped  # type: ignore[return-value]
 
 
 def describe(exc: BaseException, *, with_cause: bool = True) -> str:

@@ -13,6 +13,7 @@ from freemotion.llm import (
     ChatModel,
     Completion,
     GenerationParams,
+    LLMResponseError,
     Message,
     create_model,
     default_cache_dir,
@@ -101,7 +102,7 @@ def test_errors_are_not_cached(llm_server, tmp_path):
     config = llm_server.llm_config("openai:m", cache=True, cache_dir=tmp_path / "c", max_retries=0)
     model = create_model("openai:m", config=config)
     llm_server.fail_next(status=400)
-    with pytest.raises(Exception):
+    with pytest.raises(LLMResponseError):
         model.complete([Message("user", "u")], PARAMS)
     assert model.complete([Message("user", "u")], PARAMS).text == "ok"
     assert len(llm_server.requests) == 2

@@ -45,4 +45,4 @@ def test_context_manager_and_addresses():
         assert server.base_url_for("anthropic:x") == server.anthropic_base_url
         assert server.base_url_for("ollama:x") == server.openai_base_url
     with pytest.raises(RuntimeError):
-        server.port
+        _ = server.port
