@@ -268,7 +268,7 @@ class LLMServer:
             self._httpd = _Server(("127.0.0.1", 0), _Handler)
             self._httpd.owner = self
             self._thread = threading.Thread(
-                target=self._httpd.serve_forever, kwargs={"poll_interval": 0.05}, name="llm-server", daemon=True
+                target=self._httpd.serve_forever, kwargs={"poll_interval": 0.01}, name="llm-server", daemon=True
             )
             self._thread.start()
         return self
