@@ -56,3 +56,18 @@ def quat_xyzw_to_wxyz(q: np.ndarray) -> np.ndarray:
     """scipy (x, y, z, w) to MuJoCo (w, x, y, z)."""
     q = np.asarray(q, dtype=float)
     return np.concatenate([q[..., 3:], q[..., :3]], axis=-1)
+
+
+#: ``p_yup = YUP_FROM_ZUP @ p_zup`` for Z-up files (BVH from Z-up tools): a -90° turn about X,
+#: so +Z becomes +Y and +Y becomes -Z. The heading is fixed afterwards by the importer.
+YUP_FROM_ZUP = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]])
+
+
+def zup_to_yup(p: np.ndarray) -> np.ndarray:
+    """Points or vectors (..., 3) from a Z-up file frame to a Y-up one (see YUP_FROM_ZUP)."""
+    return np.asarray(p, dtype=float) @ YUP_FROM_ZUP.T
+
+
+def rotmat_zup_to_yup(r: np.ndarray) -> np.ndarray:
+    """Rotation matrices (..., 3, 3) expressed in a Z-up frame -> the Y-up frame."""
+    return YUP_FROM_ZUP @ np.asarray(r, dtype=float) @ YUP_FROM_ZUP.T

@@ -1,0 +1,106 @@
+"""Physical-plausibility metrics of a clip (definitions, formulas and units: docs/metrics.md).
+
+All metrics are computed at :data:`METRIC_FPS` (clips at other rates are resampled first, so
+per-frame quantities are comparable), in the MuJoCo world frame (Z up, metres), against the
+ground plane z = 0.
+
+* ``penetration_mm``: mean over frames of ``max(0, -h_t - tol)``, ``h_t`` the lowest point of
+  the body geometry in frame t, ``tol`` = 5 mm (PhysDiff's tolerance).
+* ``float_mm``: mean over frames of ``max(0, h_t - tol)``.
+* ``skating_mm``: mean horizontal displacement per frame (mm) of the foot points (ankle and toe
+  joints) while in contact; a point is in contact from frame t to t+1 when its clearance (its
+  height minus its height when standing flat) is below 5 cm in both frames.
+* ``skating_ratio``: GMD's skating ratio: fraction of (foot, frame transition) pairs in which
+  the toe joint is below 5 cm in both frames and moves horizontally faster than 0.5 m/s.
+* ``jitter``: mean norm of the joints' third finite difference (jerk), m/s³.
+* ``root_height_range_m``: max minus min of the pelvis height (m).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from freemotion.body.mjcf import rest_layout
+from freemotion.motion.clip import Clip
+
+#: Frame rate the metrics are computed at (the product's rate).
+METRIC_FPS = 20.0
+#: PhysDiff's ground tolerance (metres).
+GROUND_TOL_M = 0.005
+#: Foot contact: clearance below this in both adjacent frames (metres).
+CONTACT_CLEARANCE_M = 0.05
+#: GMD skating ratio: toe height threshold (m) and horizontal speed threshold (m/s).
+GMD_HEIGHT_M = 0.05
+GMD_SPEED_M_S = 0.5
+FOOT_POINTS = ("left_ankle", "left_toes", "right_ankle", "right_toes")
+TOE_JOINTS = ("left_toes", "right_toes")
+
+_KM = None
+
+
+def _kinematics():
+    global _KM
+    if _KM is None:
+        from freemotion.body.kinematics import KinematicModel
+
+        _KM = KinematicModel()
+    return _KM
+
+
+def lowest_points(clip: Clip) -> np.ndarray:
+    """(T,) lowest world z (m) of the humanoid's geometry in each frame (MuJoCo FK)."""
+    km = _kinematics()
+    return np.array([km.lowest_point(clip.pose(i)) for i in range(clip.num_frames)])
+
+
+def _rest_heights(names: tuple[str, ...]) -> np.ndarray:
+    layout = rest_layout()
+    return np.array([layout.landmarks[n][2] for n in names])
+
+
+def plausibility(clip: Clip) -> dict:
+    """The metrics of docs/metrics.md as a JSON-ready dict (see the module docstring)."""
+    from freemotion.body.skeleton import SKELETON
+    from freemotion.motion.interpolate import resample
+
+    c = resample(clip, METRIC_FPS)
+    fps = c.fps
+    h = lowest_points(c)
+    joints = c.joint_positions()  # (T, 24, 3)
+    penetration = np.maximum(0.0, -h - GROUND_TOL_M)
+    floating = np.maximum(0.0, h - GROUND_TOL_M)
+
+    fi = [SKELETON.index[n] for n in FOOT_POINTS]
+    feet = joints[:, fi]  # (T, 4, 3)
+    clearance = feet[:, :, 2] - _rest_heights(FOOT_POINTS)
+    if c.num_frames >= 2:
+        slide = np.linalg.norm(np.diff(feet[:, :, :2], axis=0), axis=-1)  # (T-1, 4)
+        low = clearance < CONTACT_CLEARANCE_M
+        contact = low[:-1] & low[1:]
+        skating_mm = 1000.0 * float(slide[contact].mean()) if contact.any() else 0.0
+        ti = [SKELETON.index[n] for n in TOE_JOINTS]
+        toes = joints[:, ti]
+        speed = np.linalg.norm(np.diff(toes[:, :, :2], axis=0), axis=-1) * fps  # (T-1, 2)
+        below = toes[:, :, 2] < GMD_HEIGHT_M
+        skate = below[:-1] & below[1:] & (speed > GMD_SPEED_M_S)
+        ratio_per_foot = skate.mean(axis=0)
+    else:
+        skating_mm, ratio_per_foot = 0.0, np.zeros(2)
+    if c.num_frames >= 4:
+        jerk = np.diff(joints, n=3, axis=0) * fps ** 3
+        jitter = float(np.linalg.norm(jerk, axis=-1).mean())
+    else:
+        jitter = 0.0
+    return {
+        "frames": int(c.num_frames),
+        "fps": float(fps),
+        "penetration_mm": 1000.0 * float(penetration.mean()),
+        "float_mm": 1000.0 * float(floating.mean()),
+        "skating_mm": skating_mm,
+        "skating_ratio": float(ratio_per_foot.mean()),
+        "skating_ratio_left": float(ratio_per_foot[0]),
+        "skating_ratio_right": float(ratio_per_foot[1]),
+        "jitter": jitter,
+        "root_height_range_m": float(np.ptp(c.root_pos[:, 2])),
+        "lowest_point_median_m": float(np.median(h)),
+    }
