@@ -1,0 +1,177 @@
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from freemotion.body.frames import mj_to_agent
+from freemotion.body.pose import HINGE_HI, HINGE_LO, Pose
+from freemotion.motion.bvh import BvhError, parse_bvh, read_bvh
+from freemotion.motion.export_bvh import export_bvh, joint_names, local_rotations_agent
+from freemotion.motion.interpolate import interpolate_keyframes
+from freemotion.motion.retarget import RetargetError, detect_map, retarget
+
+GOOD = """HIERARCHY
+ROOT Hips
+{
+\tOFFSET 0 0 0
+\tCHANNELS 6 Xposition Yposition Zposition Zrotation Yrotation Xrotation
+\tJOINT Spine
+\t{
+\t\tOFFSET 0 1 0
+\t\tCHANNELS 3 Zrotation Xrotation Yrotation
+\t\tEnd Site
+\t\t{
+\t\t\tOFFSET 0 1 0
+\t\t}
+\t}
+}
+MOTION
+Frames: 2
+Frame Time: 0.05
+0 1 0 0 0 0 90 0 0
+1 1 0 0 0 0 0 90 0
+"""
+
+
+def _line_of(text, needle):
+    return next(i for i, l in enumerate(text.splitlines(), 1) if needle in l)
+
+
+def test_parse_mixed_line_endings_and_channel_order():
+    lines = GOOD.split("\n")
+    text = "\r\n".join(lines[:5]) + "\n" + "\r".join(lines[5:8]) + "\r\n" + "\n".join(lines[8:])
+    b = parse_bvh(text)
+    assert b.names == ["Hips", "Spine"] and b.num_frames == 2 and b.num_channels == 9
+    assert b.joints[1].rotation_order == "ZXY" and b.fps == pytest.approx(20)
+    pos, _ = b.forward_kinematics()
+    # frame 0: Spine's Zrotation 90 turns its child up (0,1,0) to (-1,0,0)... the joint itself
+    # sits 1 above the root
+    np.testing.assert_allclose(pos[0, 1], [0, 2, 0], atol=1e-12)
+    np.testing.assert_allclose(pos[1, 0], [1, 1, 0], atol=1e-12)
+
+
+@pytest.mark.parametrize("mutate,needle,msg", [
+    (lambda t: t.rsplit("\n", 2)[0] + "\n", "Frame Time", "truncated"),
+    (lambda t: t.replace("1 1 0 0 0 0 0 90 0", "1 1 0 0 0 0 0 90"), "1 1 0 0 0 0 0 90", "9 numbers"),
+    (lambda t: t.replace("0 1 0 0 0 0 90 0 0", "0 1 0 0 abc 0 90 0 0"), "abc", "not a number"),
+    (lambda t: t.replace("Zrotation Xrotation", "Zrotation Wrotation"), "Wrotation", "unknown channel"),
+    (lambda t: t.replace("CHANNELS 3 Zrotation", "CHANNELS 4 Zrotation"), "CHANNELS 4", "4 channels"),
+    (lambda t: t.replace("\t}\n}\nMOTION", "\t}\nMOTION"), "MOTION", "unbalanced"),
+    (lambda t: t.replace("}\nMOTION", "}\n}\nMOTION"), "MOTION", "unbalanced"),
+    (lambda t: t.replace("OFFSET 0 1 0\n\t\tCHANNELS", "OFFSET 0 1\n\t\tCHANNELS"), "OFFSET 0 1\n", "3 numbers"),
+    (lambda t: t + "0 0 0 0 0 0 0 0 0\n", None, "more motion lines"),
+])
+def test_broken_files_raise_with_line(tmp_path, mutate, needle, msg):
+    text = mutate(GOOD)
+    path = tmp_path / "broken.bvh"
+    path.write_text(text)
+    with pytest.raises(BvhError, match=msg) as e:
+        read_bvh(path)
+    assert e.value.line is not None and f"line {e.value.line}" in str(e.value)
+    assert str(path) in str(e.value)
+    if needle is not None and needle != "Frame Time" and msg != "unbalanced":
+        assert e.value.line == _line_of(text, needle.split("\n")[0])
+    if msg == "truncated":
+        assert e.value.line >= _line_of(text, "Frame Time")
+
+
+def test_empty_and_not_bvh(tmp_path):
+    for text, msg in [("", "end of file"), ("hello\n", "HIERARCHY")]:
+        p = tmp_path / "x.bvh"
+        p.write_text(text)
+        with pytest.raises(BvhError, match=msg):
+            read_bvh(p)
+    with pytest.raises(BvhError, match="cannot read"):
+        read_bvh(tmp_path / "missing.bvh")
+
+
+def test_unknown_skeleton_lists_joints():
+    text = GOOD.replace("Hips", "Bone1").replace("Spine", "Bone2")
+    with pytest.raises(RetargetError, match="Joints found: Bone1, Bone2") as e:
+        detect_map(parse_bvh(text))
+    assert "mixamo: missing" in str(e.value)
+
+
+def _walkish_clip():
+    rng = np.random.default_rng(7)
+    keys = []
+    for k in range(4):
+        p = Pose.standing()
+        mid, half = (HINGE_LO + HINGE_HI) / 2, (HINGE_HI - HINGE_LO) / 2 * 0.6
+        p.angles = rng.uniform(mid - half, mid + half)
+        p.root_pos = np.array([0.3 * k, 0.05 * k, 0.9])
+        keys.append(p)
+    return interpolate_keyframes(keys, [0.3, 0.4, 0.3])
+
+
+@pytest.mark.parametrize("names", ["ours", "mixamo"])
+def test_round_trip_through_our_reader(tmp_path, names):
+    clip = _walkish_clip()
+    path = export_bvh(clip, tmp_path / "c.bvh", names)
+    text = path.read_text()
+    assert "CHANNELS 6 Xposition Yposition Zposition Zrotation Yrotation Xrotation" in text
+    assert text.count("End Site") == 5 and "Frame Time: 0.05000000" in text
+    assert ("LeftUpLeg" in text) == (names == "mixamo")
+    back = retarget(read_bvh(path), keep_global=True, fps=None)
+    assert back.meta["name_map"] == ("freemotion" if names == "ours" else "mixamo")
+    assert back.meta["scale_m_per_unit"] == pytest.approx(1.0)
+    a, b = local_rotations_agent(clip), local_rotations_agent(back)
+    rel = np.einsum("tjki,tjkl->tjil", a, b)
+    err = np.arccos(np.clip((np.trace(rel, axis1=2, axis2=3) - 1) / 2, -1, 1))
+    assert err.max() < 1e-4
+    np.testing.assert_allclose(back.root_pos, clip.root_pos, atol=1e-5)
+    np.testing.assert_allclose(back.angles, clip.angles, atol=1e-4)
+
+
+def test_independent_reader_bvhio(tmp_path):
+    bvhio = pytest.importorskip("bvhio")
+    clip = _walkish_clip()
+    path = export_bvh(clip, tmp_path / "c.bvh", "mixamo")
+    container = bvhio.readAsBvh(str(path))
+    assert container.FrameCount == clip.num_frames
+    assert container.FrameTime == pytest.approx(1 / clip.fps)
+    layout = container.Root.layout()
+    assert len(layout) == 24
+    assert sum(len(j[0].Channels) for j in layout) == 6 + 23 * 3
+    root = bvhio.readAsHierarchy(str(path))
+    ours = mj_to_agent(clip.joint_positions())
+    names = joint_names("mixamo")
+    for f in (0, clip.num_frames // 2, clip.num_frames - 1):
+        root.loadPose(f)
+        world = {j[0].Name: np.array(j[0].PositionWorld) for j in root.layout()}
+        for i, n in enumerate(names):
+            np.testing.assert_allclose(world[n], ours[f, i], atol=1e-5)
+
+
+_BLENDER_SCRIPT = textwrap.dedent("""
+    import sys, bpy
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    bpy.ops.import_anim.bvh(filepath=sys.argv[-1])
+    arm = [o for o in bpy.data.objects if o.type == 'ARMATURE'][0]
+    r = arm.animation_data.action.frame_range
+    print('RESULT', len(arm.data.bones), int(r[0]), int(r[1]))
+""")
+
+
+def _bpy_importable() -> bool:
+    return subprocess.run([sys.executable, "-c", "import bpy"], capture_output=True,
+                          timeout=120).returncode == 0
+
+
+@pytest.mark.blender
+def test_blender_imports_export(tmp_path):
+    if not _bpy_importable():
+        pytest.skip("bpy (Blender as a Python module) cannot be imported")
+    clip = _walkish_clip()
+    path = export_bvh(clip, tmp_path / "c.bvh")
+    script = tmp_path / "imp.py"
+    script.write_text(_BLENDER_SCRIPT)
+    out = subprocess.run([sys.executable, str(script), str(path)], capture_output=True,
+                         text=True, timeout=300)
+    line = next(l for l in out.stdout.splitlines() if l.startswith("RESULT"))
+    _, bones, first, last = line.split()
+    assert int(bones) == 24
+    assert (int(first), int(last)) == (1, clip.num_frames)

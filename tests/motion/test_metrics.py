@@ -1,0 +1,86 @@
+import numpy as np
+import pytest
+
+from freemotion.body.pose import Pose
+from freemotion.motion.clip import Clip
+from freemotion.motion.metrics import lowest_points, plausibility
+
+
+def _standing(n=30, fps=20.0, dz=0.0, vx=0.0, jerk_x=0.0):
+    t = np.arange(n) / fps
+    poses = []
+    for ti in t:
+        p = Pose.standing()
+        p.root_pos = p.root_pos + np.array([vx * ti + jerk_x * ti ** 3 / 6.0, 0.0, dz])
+        poses.append(p)
+    return Clip.from_poses(poses, fps)
+
+
+def test_standing_still_is_all_zeros():
+    m = plausibility(_standing())
+    assert m["frames"] == 30 and m["fps"] == 20
+    for k in ("penetration_mm", "float_mm", "skating_mm", "skating_ratio", "jitter",
+              "root_height_range_m"):
+        assert m[k] == pytest.approx(0.0, abs=1e-6), k
+
+
+def test_standing_feet_touch_the_ground_exactly():
+    assert lowest_points(_standing(3)) == pytest.approx(0.0, abs=1e-9)
+
+
+def test_sunk_two_centimetres_gives_fifteen_mm_penetration():
+    m = plausibility(_standing(dz=-0.02))
+    assert m["penetration_mm"] == pytest.approx(15.0, abs=1e-6)
+    assert m["float_mm"] == 0.0
+
+
+def test_floating_three_centimetres_gives_twenty_five_mm():
+    m = plausibility(_standing(dz=0.03))
+    assert m["float_mm"] == pytest.approx(25.0, abs=1e-6)
+    assert m["penetration_mm"] == 0.0
+    # within tolerance: nothing
+    assert plausibility(_standing(dz=0.004))["float_mm"] == 0.0
+
+
+@pytest.mark.parametrize("fps", [20.0, 60.0])
+def test_sliding_at_one_metre_per_second(fps):
+    m = plausibility(_standing(n=int(2 * fps), fps=fps, vx=1.0))
+    assert m["skating_ratio"] == pytest.approx(1.0)
+    assert m["skating_ratio_left"] == pytest.approx(1.0)
+    assert m["skating_ratio_right"] == pytest.approx(1.0)
+    assert m["skating_mm"] == pytest.approx(50.0, rel=1e-6)  # 1 m/s over 1/20 s
+    assert m["jitter"] == pytest.approx(0.0, abs=1e-6)
+    # slow sliding (0.3 m/s) is below GMD's 0.5 m/s threshold but still slides 15 mm/frame
+    slow = plausibility(_standing(n=40, vx=0.3))
+    assert slow["skating_ratio"] == 0.0 and slow["skating_mm"] == pytest.approx(15.0, rel=1e-6)
+
+
+def test_lifted_feet_do_not_skate():
+    m = plausibility(_standing(vx=1.0, dz=0.2))
+    assert m["skating_ratio"] == 0.0 and m["skating_mm"] == 0.0
+    assert m["float_mm"] == pytest.approx(195.0, abs=1e-6)
+
+
+def test_jitter_of_constant_jerk():
+    m = plausibility(_standing(n=40, jerk_x=3.0))  # x = 3 t^3 / 6 -> jerk 3 m/s^3
+    assert m["jitter"] == pytest.approx(3.0, rel=1e-6)
+
+
+def test_root_height_range():
+    poses = []
+    for i in range(20):
+        p = Pose.standing()
+        p.root_pos[2] += 0.05 * np.sin(i / 3)
+        poses.append(p)
+    m = plausibility(Clip.from_poses(poses, 20))
+    z = np.array([p.root_pos[2] for p in poses])
+    assert m["root_height_range_m"] == pytest.approx(z.max() - z.min())
+
+
+def test_real_motion_reference(cmu_clips):
+    for stem, clip in cmu_clips.items():
+        m = plausibility(clip)
+        assert m["penetration_mm"] < 2.0, stem
+        assert m["float_mm"] < 60.0, stem
+        assert m["skating_ratio"] < 0.05, stem
+        assert 0 < m["jitter"] < 400, stem
