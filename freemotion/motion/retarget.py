@@ -49,7 +49,7 @@ from freemotion.body.frames import (
 from freemotion.body.skeleton import END_SITES, SKELETON
 from freemotion.motion.bvh import ROTATION_CHANNELS, Bvh
 from freemotion.motion.clip import Clip
-from freemotion.motion.euler import angles_from_matrices
+from freemotion.motion.euler import align_quat_signs, angles_from_matrices
 from freemotion.motion.interpolate import DEFAULT_FPS, resample
 
 #: Percentile (of the per-frame lowest geometry point over the clip) placed at z = 0.
@@ -377,8 +377,6 @@ def face_plus_x(clip: Clip) -> Clip:
     pos = turn.apply(pos)
     q = (turn * Rotation.from_quat(clip.root_quat[:, [1, 2, 3, 0]])).as_quat()
     q = quat_xyzw_to_wxyz(q)
-    from freemotion.motion.euler import align_quat_signs
-
     meta = dict(clip.meta, heading_turn_deg=float(np.degrees(-yaw)))
     return Clip(clip.fps, pos, align_quat_signs(q), clip.angles, meta)
 

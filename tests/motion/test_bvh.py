@@ -175,3 +175,29 @@ def test_blender_imports_export(tmp_path):
     _, bones, first, last = line.split()
     assert int(bones) == 24
     assert (int(first), int(last)) == (1, clip.num_frames)
+
+
+def test_z_up_file_imports_like_y_up(cmu_clips):
+    from scipy.spatial.transform import Rotation
+
+    from freemotion.body.frames import YUP_FROM_ZUP
+    from freemotion.motion.export_bvh import clip_to_bvh
+
+    clip = cmu_clips["02_02"]
+    b = clip_to_bvh(clip)
+    m = YUP_FROM_ZUP.T  # Y-up -> Z-up
+    for j in b.joints:
+        j.offset = m @ j.offset
+        if j.end_site is not None:
+            j.end_site = m @ j.end_site
+    motion = b.motion.copy()
+    motion[:, :3] = motion[:, :3] @ m.T
+    for j in b.joints:
+        cols = [j.channel_start + i for i, c in enumerate(j.channels) if c.endswith("rotation")]
+        r = Rotation.from_euler("ZYX", motion[:, cols], degrees=True).as_matrix()
+        motion[:, cols] = Rotation.from_matrix(m @ r @ m.T).as_euler("ZYX", degrees=True)
+    zup = b.with_motion(motion)
+    back = retarget(zup)  # auto-detects Z up
+    assert back.meta["up"] == "z"
+    np.testing.assert_allclose(back.angles, clip.angles, atol=1e-6)
+    np.testing.assert_allclose(back.root_pos, clip.root_pos, atol=1e-3)
