@@ -103,10 +103,11 @@ class KinematicModel:
 
 def lowest_geom_point(model: mujoco.MjModel, data: mujoco.MjData,
                       geom_ids: np.ndarray | None = None) -> float:
-    """Lowest world z over the given geoms (default: all that belong to a body other than the
-    world), exact for spheres, capsules, boxes and ellipsoids' bounding boxes."""
+    """Lowest world z over the given geoms (default: every colliding geom of a body other than
+    the world), exact for spheres, capsules, boxes and ellipsoids' bounding boxes."""
     if geom_ids is None:
-        geom_ids = np.flatnonzero(model.geom_bodyid > 0)
+        collides = (model.geom_contype != 0) | (model.geom_conaffinity != 0)
+        geom_ids = np.flatnonzero((model.geom_bodyid > 0) & collides)
     low = np.inf
     for g in geom_ids:
         t = int(model.geom_type[g])

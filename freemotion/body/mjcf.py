@@ -26,6 +26,8 @@ SIDE_RGBA = {
     "right": (0.98, 0.78, 0.10, 1.0),
     "centre": (0.78, 0.78, 0.80, 1.0),
 }
+#: Colour of face markers (the nose), dark so the facing direction reads at a glance.
+FACE_RGBA = (0.25, 0.25, 0.30, 1.0)
 ROOT_JOINT = "root"
 
 
@@ -80,6 +82,8 @@ def _segment_geom(parent: ET.Element, joint: Joint, seg: Segment, layout: RestLa
         "mass": f"{mass:.6g}",
         "rgba": _fmt(SIDE_RGBA[joint.side]),
     }
+    if seg.visual_only:
+        attrs.update(contype="0", conaffinity="0", group="1", rgba=_fmt(FACE_RGBA))
     if seg.kind == "sphere":
         attrs.update(type="sphere", pos=_fmt(a), size=_fmt(seg.radius))
     elif seg.kind == "capsule":
@@ -124,9 +128,10 @@ def _add_body(parent: ET.Element, joint: Joint, skeleton: Skeleton, layout: Rest
                     "ctrlrange": _fmt(np.radians([lo, hi])),
                     "forcerange": _fmt([-joint.torque, joint.torque]),
                 })
-    n = max(1, len(joint.segments))
+    massive = [seg for seg in joint.segments if not seg.visual_only]
     for k, seg in enumerate(joint.segments):
-        _segment_geom(body, joint, seg, layout, joint.mass / n, k)
+        _segment_geom(body, joint, seg, layout,
+                      0.0 if seg.visual_only else joint.mass / len(massive), k)
     ET.SubElement(body, "site", {"name": joint.name, "size": "0.01", "group": "4"})
     for site, owner in _END_SITE_OWNERS.items():
         if owner == joint.name:

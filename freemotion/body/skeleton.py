@@ -61,6 +61,8 @@ class Segment:
     offset: tuple[float, float, float] = (0.0, 0.0, 0.0)
     #: Boxes only: height range (metres above the ground plane at rest) covered by the box.
     z_range: tuple[float, float] | None = None
+    #: A marker for the eye (e.g. the nose that shows where the head faces): no mass, no contact.
+    visual_only: bool = False
 
 
 @dataclass(frozen=True)
@@ -228,7 +230,9 @@ def _table() -> tuple[Joint, ...]:
     neck = Joint("neck", "upper_chest", (-0.0002, 0.2876, -0.0115), "head", mass=1.0,
                  segments=(Segment("capsule", "neck", "head", radius=0.045, inset=0.0),), **_NECK)
     head = Joint("head", "neck", (0.0050, 0.3523, 0.0401), "head", mass=4.5,
-                 segments=(Segment("sphere", "head", radius=0.095, offset=(0.0, 0.07, 0.005)),),
+                 segments=(Segment("sphere", "head", radius=0.095, offset=(0.0, 0.07, 0.005)),
+                           Segment("sphere", "head", radius=0.028, offset=(0.0, 0.075, 0.098),
+                                   visual_only=True)),
                  **_NECK)
     left_leg, right_leg = _leg("left"), _leg("right")
     left_arm, right_arm = _arm("left"), _arm("right")
