@@ -124,9 +124,9 @@ _LEG = {
     "knee": dict(ranges={"x": (-5.0, 5.0), "y": (-5.0, 150.0), "z": (-20.0, 20.0)},
                  hinge_order="yxz", kp=500.0, kd=50.0, torque=400.0, mass=3.2),
     "ankle": dict(ranges={"x": (-25.0, 25.0), "y": (-35.0, 55.0), "z": (-25.0, 25.0)},
-                  hinge_order="yxz", kp=300.0, kd=30.0, torque=200.0, mass=0.9),
+                  hinge_order="yxz", kp=1000.0, kd=60.0, torque=300.0, mass=0.9),
     "toes": dict(ranges={"x": (-5.0, 5.0), "y": (-60.0, 30.0), "z": (-5.0, 5.0)},
-                 hinge_order="yxz", kp=100.0, kd=10.0, torque=60.0, mass=0.2),
+                 hinge_order="yxz", kp=200.0, kd=20.0, torque=100.0, mass=0.2),
 }
 _ARM = {
     "collar": dict(ranges={"x": (-15.0, 30.0), "y": (-15.0, 15.0), "z": (-25.0, 15.0)},
