@@ -1,0 +1,136 @@
+"""Commands of the physics package: ``freemotion track``, ``freemotion bench sim``,
+``freemotion bench tracking``, ``freemotion scene``."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Optional
+
+import typer
+from rich.console import Console
+
+err = Console(stderr=True)
+
+
+def _load_clip(spec: str):
+    from freemotion.motion.clip import Clip, ClipError
+
+    if spec.startswith("synthetic:"):
+        from freemotion.physics.synthetic import SYNTHETIC_CLIPS
+
+        name = spec.split(":", 1)[1]
+        if name not in SYNTHETIC_CLIPS:
+            raise typer.BadParameter(f"unknown synthetic clip {name!r}; choose from "
+                                     f"{', '.join(SYNTHETIC_CLIPS)}")
+        return SYNTHETIC_CLIPS[name]()
+    try:
+        return Clip.load(spec)
+    except ClipError as e:
+        raise typer.BadParameter(str(e)) from None
+
+
+def register(app: typer.Typer, *, bench_app: typer.Typer, eval_app: typer.Typer) -> None:
+    @app.command()
+    def track(
+        clip: str = typer.Argument(..., help="Clip file (.npz) or synthetic:NAME "
+                                             "(standing, weight_shift, stepping_in_place, squat)."),
+        tracker: str = typer.Option("sampling", help="Tracker: sampling, pd, controlvae."),
+        scene: Optional[str] = typer.Option(None, help="Scene file (JSON/YAML) or a type name."),
+        out: Path = typer.Option(Path("track_out"), help="Output folder."),
+        samples: Optional[int] = typer.Option(None, help="Sampling tracker: samples per window."),
+        horizon: Optional[float] = typer.Option(None, help="Sampling tracker: horizon (s)."),
+        noise: Optional[float] = typer.Option(None, help="Sampling tracker: knot noise (rad)."),
+        seed: Optional[int] = typer.Option(None, help="Sampling tracker: random seed."),
+        as_json: bool = typer.Option(False, "--json", help="Print the metrics as JSON."),
+    ) -> None:
+        """Track a clip in the simulation; write motion.npz, motion.bvh and metrics.json."""
+        from freemotion.physics.metrics import clip_metrics
+        from freemotion.physics.scene import Scene, SceneError
+        from freemotion.physics.tracker import TrackerError, make_tracker
+
+        ref = _load_clip(clip)
+        try:
+            sc = Scene.parse(scene)
+        except SceneError as e:
+            raise typer.BadParameter(str(e)) from None
+        opts = {k: v for k, v in dict(samples=samples, horizon=horizon, noise=noise,
+                                      seed=seed).items() if v is not None}
+        try:
+            trk = make_tracker(tracker, **opts) if tracker == "sampling" else make_tracker(tracker)
+        except TrackerError as e:
+            raise typer.BadParameter(str(e)) from None
+        with err.status(f"tracking {ref.duration:.1f} s with {tracker} …"):
+            res = trk.track(ref, sc)
+        out.mkdir(parents=True, exist_ok=True)
+        res.clip.save(out / "motion.npz")
+        notes = []
+        try:
+            from freemotion.motion.bvh import write_bvh
+
+            write_bvh(res.clip, out / "motion.bvh")
+        except ImportError:
+            notes.append("motion.bvh not written: freemotion.motion.bvh.write_bvh is not available")
+        # TODO: side-by-side video of reference and simulation once freemotion.render is on main.
+        notes.append("video not written: the renderer (freemotion.render) is not available yet")
+        metrics = clip_metrics(ref, res.clip)
+        metrics.update(success=bool(res.success and metrics["success"]), tracker=tracker,
+                       reason=res.reason, wall_s=res.wall_s, motion_s=res.motion_s,
+                       wall_s_per_motion_s=res.wall_s_per_motion_s, scene=sc.to_dict(),
+                       notes=notes)
+        (out / "metrics.json").write_text(json.dumps(metrics, indent=2))
+        if as_json:
+            typer.echo(json.dumps(metrics))
+        else:
+            for n in notes:
+                err.print(f"[yellow]note:[/] {n}")
+            err.print(f"success={metrics['success']}  MPJPE {metrics['mpjpe_mm']:.1f} mm  "
+                      f"(local {metrics['mpjpe_local_mm']:.1f} mm)  "
+                      f"{res.wall_s_per_motion_s:.1f} wall s / motion s  → {out}")
+
+    @bench_app.command("sim")
+    def bench_sim_cmd(seconds: float = typer.Option(5.0, help="Simulated seconds per case."),
+                      as_json: bool = typer.Option(False, "--json")) -> None:
+        """Simulated seconds per wall second (single thread), flat and height field."""
+        from freemotion.physics.bench import bench_sim
+
+        with err.status("simulating …"):
+            out = bench_sim(seconds)
+        typer.echo(json.dumps(out, indent=None if as_json else 2))
+
+    @bench_app.command("tracking")
+    def bench_tracking_cmd(
+        tracker: str = typer.Option("sampling"),
+        clips: Optional[str] = typer.Option(None, help="Comma-separated clip names (CMU names "
+                                                       "like 02_02, synthetic names)."),
+        max_seconds: Optional[float] = typer.Option(None, help="Cut every clip to this length."),
+        as_json: bool = typer.Option(False, "--json"),
+    ) -> None:
+        """Track reference clips: success rate, MPJPE, wall seconds per motion second."""
+        from rich.progress import Progress
+
+        from freemotion.physics.bench import bench_tracking
+
+        names = [c.strip() for c in clips.split(",")] if clips else None
+        with Progress(console=err, transient=True) as prog:
+            task = prog.add_task("tracking", total=None)
+            out = bench_tracking(tracker, names, max_seconds,
+                                 progress=lambda n: prog.update(task, description=n))
+        typer.echo(json.dumps(out, indent=None if as_json else 2))
+
+    @app.command("scene")
+    def scene_cmd(
+        type: str = typer.Argument(..., help="flat, terrain, stepping_stones or objects."),
+        out: Path = typer.Option(..., help="Scene file to write (.json or .yaml)."),
+        seed: int = typer.Option(0),
+        params: str = typer.Option("{}", help="Parameters as a JSON object."),
+    ) -> None:
+        """Write a scene file (type, params, seed) after checking that it builds."""
+        from freemotion.physics.scene import Scene, SceneError
+
+        try:
+            sc = Scene(type, json.loads(params), seed)
+        except (SceneError, json.JSONDecodeError) as e:
+            raise typer.BadParameter(str(e)) from None
+        sc.save(out)
+        err.print(f"wrote {out}")

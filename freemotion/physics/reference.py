@@ -1,0 +1,171 @@
+"""A reference clip resampled at the simulation rate, and the tracking loop trackers share.
+
+:class:`Reference` holds, for every simulation step ``s`` (time ``s * timestep``), the
+reference ``qpos``/``qvel`` and the 24 body positions, so costs compare like with like. The
+control window ``w`` covers steps ``w * n .. (w + 1) * n`` (``n`` = substeps per control step);
+its nominal PD targets are the reference hinge angles at the window's end.
+
+:func:`run_tracking` runs any per-window policy in the scene from the reference's first frame,
+records the simulated pose at every reference frame time and stops at a failure (PHC's 0.5 m
+mean body error, falling out of the scene, or a diverged simulation).
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Callable
+
+import mujoco
+import numpy as np
+from scipy.spatial.transform import Rotation, Slerp
+
+from freemotion.body.frames import quat_wxyz_to_xyzw, quat_xyzw_to_wxyz
+from freemotion.body.kinematics import lowest_geom_point
+from freemotion.motion.clip import Clip
+from freemotion.physics.metrics import FAIL_DISTANCE
+from freemotion.physics.scene import Scene
+from freemotion.physics.sim import Simulation, SimulationDiverged, clip_qvel, divergence_reason
+
+#: Lift the first frame by at least this much above the ground when it penetrates (m).
+START_CLEARANCE = 0.002
+
+
+def resample(clip: Clip, times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Root positions (N, 3), root quaternions (N, 4, wxyz) and hinge angles (N, 23, 3) of ``clip``
+    at ``times`` (s, clamped to the clip): linear for positions and angles, slerp for rotations."""
+    ft = np.arange(clip.num_frames) / clip.fps
+    t = np.clip(times, 0.0, ft[-1])
+    if clip.num_frames == 1:
+        n = len(t)
+        return (np.repeat(clip.root_pos, n, 0), np.repeat(clip.root_quat, n, 0),
+                np.repeat(clip.angles, n, 0))
+    pos = np.stack([np.interp(t, ft, clip.root_pos[:, k]) for k in range(3)], axis=1)
+    flat = clip.angles.reshape(clip.num_frames, -1)
+    ang = np.stack([np.interp(t, ft, flat[:, k]) for k in range(flat.shape[1])], axis=1)
+    rot = Slerp(ft, Rotation.from_quat(quat_wxyz_to_xyzw(clip.root_quat)))(t)
+    return pos, quat_xyzw_to_wxyz(rot.as_quat()), ang.reshape(len(t), *clip.angles.shape[1:])
+
+
+class Reference:
+    """``clip`` in ``scene`` at the simulation rate (see the module docstring)."""
+
+    def __init__(self, clip: Clip, scene: Scene | None = None, sim: Simulation | None = None):
+        self.clip = clip
+        self.scene = scene if scene is not None else Scene.flat()
+        self.sim = sim or Simulation(self.scene)
+        m = self.sim.model
+        self.dt = float(m.opt.timestep)
+        self.n_sub = self.sim.n_substeps
+        self.n_steps = max(1, int(round(clip.duration / self.dt)))
+        self.n_windows = int(np.ceil(self.n_steps / self.n_sub))
+        total = self.n_windows * self.n_sub
+        times = np.arange(total + 1) * self.dt
+        pos, quat, ang = resample(clip, times)
+        lay = self.sim.layout
+        self.qpos = np.tile(m.qpos0, (total + 1, 1))
+        self.qpos[:, lay.root_qpos:lay.root_qpos + 3] = pos
+        self.qpos[:, lay.root_qpos + 3:lay.root_qpos + 7] = quat
+        self.qpos[:, lay.hinge_qpos] = ang
+        self.angles = ang
+        self.qvel = np.zeros((total + 1, m.nv))
+        for s in range(total):
+            self.qvel[s] = clip_qvel(m, self.qpos[s], self.qpos[s + 1], self.dt)
+        self.qvel[total] = self.qvel[total - 1] if total else 0.0
+        # Past the clip's end the reference holds still.
+        self.qvel[min(self.n_steps, total):] = 0.0 if self.n_steps < total else self.qvel[total]
+        data = mujoco.MjData(m)
+        self.body_pos = np.empty((total + 1, len(lay.body_ids), 3))
+        for s in range(total + 1):
+            data.qpos[:] = self.qpos[s]
+            mujoco.mj_kinematics(m, data)
+            self.body_pos[s] = data.xpos[lay.body_ids]
+        # Sim step of each reference frame.
+        self.frame_steps = np.minimum(np.round(np.arange(clip.num_frames) / clip.fps / self.dt)
+                                      .astype(int), total)
+
+    def window_targets(self, window: int, count: int) -> np.ndarray:
+        """(count, 23, 3) nominal PD targets of windows ``window …``: the reference hinge angles
+        at each window's end (held at the last frame past the clip)."""
+        ends = np.minimum((window + 1 + np.arange(count)) * self.n_sub, len(self.angles) - 1)
+        return self.angles[ends]
+
+    def start_state(self) -> tuple[np.ndarray, np.ndarray]:
+        """qpos, qvel of the first frame, lifted out of the ground if it penetrates."""
+        m, d = self.sim.model, self.sim.data
+        q = self.qpos[0].copy()
+        d.qpos[:] = q
+        mujoco.mj_kinematics(m, d)
+        body_geoms = np.flatnonzero(m.geom_bodyid > 0)
+        ids = np.array([g for g in body_geoms if m.geom_group[g] == 0])
+        low = lowest_geom_point(m, d, ids)
+        ground = float(self.scene.height(q[None, :2])[0])
+        lift = max(0.0, ground + START_CLEARANCE - low)
+        q[self.sim.layout.root_qpos + 2] += lift
+        return q, self.qvel[0].copy()
+
+
+Policy = Callable[[Simulation, int], np.ndarray]
+
+
+def run_tracking(ref: Reference, policy: Policy, *, stop_on_failure: bool = True,
+                 name: str = "", info: dict | None = None):
+    """Run ``policy(sim, window) -> (23, 3) targets`` over the reference; return a
+    :class:`~freemotion.physics.tracker.TrackResult`."""
+    from freemotion.physics.tracker import TrackResult
+
+    sim = ref.sim
+    m, d = sim.model, sim.data
+    mujoco.mj_resetData(m, d)
+    q0, v0 = ref.start_state()
+    d.qpos[:] = q0
+    d.qvel[:] = v0
+    sim.actuators.targets_to_ctrl(ref.angles[0], d.ctrl)
+    mujoco.mj_forward(m, d)
+    sim.control_step = 0
+    total = ref.n_windows * ref.n_sub
+    qpos = np.empty((total + 1, m.nq))
+    qpos[0] = d.qpos
+    done_step = total
+    failed_step: int | None = None
+    reason = ""
+    ids = sim.layout.body_ids
+    t0 = time.perf_counter()
+    for w in range(ref.n_windows):
+        try:
+            targets = policy(sim, w)
+            if not np.all(np.isfinite(targets)):
+                raise SimulationDiverged("non-finite PD targets", time=d.time, frame=w)
+            sim.actuators.targets_to_ctrl(targets, d.ctrl)
+            for k in range(ref.n_sub):
+                mujoco.mj_step(m, d)
+                qpos[w * ref.n_sub + k + 1] = d.qpos
+            why = divergence_reason(d)
+            if why is not None:
+                raise SimulationDiverged(why, time=float(d.time), frame=w)
+        except SimulationDiverged as e:
+            failed_step, reason = (w + 1) * ref.n_sub, str(e)
+            done_step = w * ref.n_sub
+            break
+        s = (w + 1) * ref.n_sub
+        err = float(np.linalg.norm(d.xpos[ids] - ref.body_pos[s], axis=1).mean())
+        if failed_step is None and err > FAIL_DISTANCE:
+            failed_step, reason = s, f"mean body error {err:.2f} m > {FAIL_DISTANCE} m"
+        elif failed_step is None and ref.scene.fell_off(d.xpos[ids]):
+            failed_step, reason = s, "fell out of the scene"
+        if failed_step is not None and stop_on_failure:
+            done_step = s
+            break
+        sim.control_step += 1
+    wall = time.perf_counter() - t0
+    frames = np.flatnonzero(ref.frame_steps <= done_step)
+    lay = sim.layout
+    qs = qpos[ref.frame_steps[frames]]
+    clip = Clip(ref.clip.fps, qs[:, lay.root_qpos:lay.root_qpos + 3],
+                qs[:, lay.root_qpos + 3:lay.root_qpos + 7], qs[:, lay.hinge_qpos],
+                {**ref.clip.meta, "tracker": name, "source_clip": ref.clip.meta.get("name", "")})
+    failed_frame = None
+    if failed_step is not None:
+        failed_frame = int(min(np.searchsorted(ref.frame_steps, failed_step), ref.clip.num_frames - 1))
+    return TrackResult(clip=clip, success=failed_step is None, failed_frame=failed_frame,
+                       reason=reason, wall_s=wall, motion_s=done_step * ref.dt,
+                       info=dict(info or {}))
