@@ -71,7 +71,7 @@ def ray_heights(model: mujoco.MjModel, data: mujoco.MjData, xy: np.ndarray,
                 z_from: float = 10.0) -> np.ndarray:
     """(N,) height of the first scene geom hit by a vertical ray cast down from ``z_from`` at each
     (x, y) (``mj_ray`` restricted to the scene geom group, so the humanoid is never hit); NaN where
-    nothing is hit. ``mj_multiRay`` casts many directions from one point, which does not fit a grid
+    nothing is hit. ``data`` must have had ``mj_forward`` (geom poses). ``mj_multiRay`` casts many directions from one point, which does not fit a grid
     of vertical rays, so this loops over ``mj_ray``: slower than :meth:`HeightMap.sample`, meant
     for arbitrary geometry and for checking it."""
     xy = np.atleast_2d(np.asarray(xy, dtype=float))

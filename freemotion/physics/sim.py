@@ -173,8 +173,8 @@ class Simulation:
                                          frame=self.control_step)
             self.actuators.targets_to_ctrl(targets, self.data.ctrl)
         mujoco.mj_step(self.model, self.data, nstep=self.n_substeps)
-        self.control_step += 1
         self.check()
+        self.control_step += 1
 
     def check(self) -> None:
         """Raise :class:`SimulationDiverged` if the state is non-finite, absurdly fast, or MuJoCo
@@ -212,5 +212,6 @@ def divergence_reason(data: mujoco.MjData) -> str | None:
         return f"|qvel| = {vmax:.1f} exceeds {MAX_ABS_QVEL}"
     for w in _FATAL_WARNINGS:
         if data.warning[w].number > 0:
-            return f"MuJoCo warning {mujoco.mjtWarning(w).name}"
+            return (f"MuJoCo warning {mujoco.mjtWarning(w).name} (non-finite or huge values; "
+                    "MuJoCo has reset the state)")
     return None

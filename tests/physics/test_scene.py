@@ -1,0 +1,154 @@
+"""Scenes: files, geometry, stepping stones, objects, height maps."""
+
+import json
+
+import numpy as np
+import pytest
+
+from freemotion.body.pose import Pose
+from freemotion.physics.heightmap import HeightMap, heading_of_quat, ray_heights
+from freemotion.physics.objects import random_objects
+from freemotion.physics.scene import Scene, SceneError
+from freemotion.physics.sim import Simulation
+
+
+@pytest.mark.parametrize("suffix", [".json", ".yaml"])
+def test_scene_round_trip(tmp_path, suffix):
+    sc = Scene("stepping_stones", {"n_stones": 5, "yaw_deg": [-20, 20]}, seed=7)
+    back = Scene.load(sc.save(tmp_path / f"s{suffix}"))
+    assert back.to_dict() == sc.to_dict()
+    np.testing.assert_allclose(back.targets["stone4"], sc.targets["stone4"])
+
+
+@pytest.mark.parametrize("text,match", [
+    ("type: lava\n", "unknown scene type 'lava'"),
+    ("type: terrain\nparams: {kind: cliffs}\n", "unknown terrain kind 'cliffs'"),
+    ("type: flat\nparams: {heigth: 2}\n", "unknown params \\['heigth'\\]"),
+    ("type: flat\nseed: abc\n", "seed must be an integer"),
+    ("params: {}\n", "missing 'type'"),
+    ("type: [flat\n", "malformed scene file at line"),
+    ("type: terrain\nparams: {kind: slope, angle_deg: 80}\n", "angle_deg"),
+    ("type: objects\nparams: {objects: [{kind: throne, xy: [1, 1]}]}\n", "unknown object kind"),
+])
+def test_bad_scene_files_give_clear_errors(tmp_path, text, match):
+    p = tmp_path / "bad.yaml"
+    p.write_text(text)
+    with pytest.raises(SceneError, match=match):
+        Scene.load(p)
+
+
+def test_missing_scene_file():
+    with pytest.raises(SceneError, match="cannot read scene file"):
+        Scene.load("/nonexistent/scene.json")
+
+
+def test_stepping_stones_follow_d_pitch_yaw():
+    steps = [[0.7, 10.0, 0.0], [0.6, -5.0, 20.0], [0.8, 0.0, -30.0], [0.65, 15.0, 10.0]]
+    sc = Scene("stepping_stones", {"steps": steps})
+    c = [sc.targets[f"stone{i}"] for i in range(len(steps) + 1)]
+    # Check every step after the first (the first is offset by the start platform).
+    heading = np.radians(steps[0][2])
+    for i in range(1, len(steps)):
+        d, th, ph = steps[i]
+        heading += np.radians(ph)
+        delta = c[i + 1] - c[i]
+        assert np.linalg.norm(delta) == pytest.approx(d, abs=1e-9)
+        assert np.degrees(np.arcsin(delta[2] / d)) == pytest.approx(th, abs=1e-6)
+        assert np.arctan2(delta[1], delta[0]) == pytest.approx(heading, abs=1e-9)
+    assert sc.geometry.floor_z is None  # no ground between stones
+
+
+def test_falling_off_a_stone_is_detected():
+    sc = Scene("stepping_stones", {"steps": [[0.7, 0, 0]] * 3})
+    sim = Simulation(sc)
+    sim.reset(Pose.standing())
+    assert not sc.fell_off(sim.state())
+    pose = Pose.standing()
+    pose.root_pos = np.array([0.0, 1.5, pose.root_pos[2]])  # beside the stones, over the pit
+    sim.reset(pose)
+    for _ in range(20):
+        sim.step()
+        if sc.fell_off(sim.state()):
+            break
+    assert sc.fell_off(sim.state())
+
+
+def test_objects_generator_makes_twenty_distinct_objects_with_targets():
+    specs = random_objects(seed=3, n=20)
+    assert len(specs) == 20
+    assert len({(s.kind, tuple(sorted(s.dims.items()))) for s in specs}) == 20
+    assert {"chair", "stool", "sofa", "bed", "table"} <= {s.kind for s in specs}
+    sc = Scene("objects", {"n_objects": 20}, seed=3)
+    seats = [k for k in sc.targets if k.endswith("/seat")]
+    assert seats and any(k.endswith("/mattress") for k in sc.targets)
+    assert any(k.endswith("/object") for k in sc.targets)
+    # A seat target lies on the seat's top surface.
+    for k in seats:
+        p = sc.targets[k]
+        assert sc.height(p[None, :2])[0] == pytest.approx(p[2], abs=1e-9)
+    Simulation(sc)  # compiles with the humanoid
+
+
+def test_every_scene_builds_parts_and_simulates():
+    for sc in (Scene.flat(), Scene("terrain", {"kind": "rough"}, seed=1),
+               Scene("stepping_stones", seed=2), Scene("objects", {"n_objects": 6}, seed=4)):
+        parts = sc.parts()
+        assert "<light" in parts.worldbody_xml
+        sim = Simulation(sc)
+        sim.reset()
+        sim.step()
+
+
+def _heightmap_case(scene):
+    sim = Simulation(scene)
+    sim.reset()
+    hm = HeightMap()
+    state = sim.state()
+    vals = hm.sample_state(scene, state)
+    pts = hm.world_points(state.pos[0], heading_of_quat(state.quat[0]))
+    return sim, hm, vals, pts, state
+
+
+def test_heightmap_step_to_1mm():
+    h, w = 0.12, 0.5
+    sc = Scene("terrain", {"kind": "steps", "height": h, "width": w, "flat_start": 0.3})
+    pose = Pose.standing()
+    sim = Simulation(sc)
+    sim.reset(pose)
+    hm = HeightMap()
+    vals = hm.sample(sc, np.array([0.3, 0.0, 1.0]), 0.0)  # grid x from -0.2 to 0.8
+    pts = hm.world_points(np.array([0.3, 0.0, 1.0]), 0.0)
+    xs = pts[:, 0]
+    truth = h * np.clip(np.floor((xs - 0.3) / w) + 1, 0, 6) - 1.0
+    # Away from the edges (MuJoCo ramps a step over one 0.1 m grid cell).
+    away = np.abs(((xs - 0.3) / w) - np.round((xs - 0.3) / w)) * w > 0.1 + 1e-9
+    assert away.sum() > 40
+    np.testing.assert_allclose(vals[away], truth[away], atol=1e-3)
+    # And the analytic lookup agrees with MuJoCo ray casts everywhere.
+    np.testing.assert_allclose(ray_heights(sim.model, sim.data, pts) - 1.0, vals, atol=1e-3)
+
+
+def test_heightmap_slope_to_1mm_heading_aligned():
+    angle = 12.0
+    sc = Scene("terrain", {"kind": "slope", "angle_deg": angle, "flat_start": 0.0})
+    hm = HeightMap(rows=11, cols=7, spacing=0.1)
+    pelvis = np.array([2.0, 0.5, 1.4])
+    for heading in (0.0, 0.7):
+        vals = hm.sample(sc, pelvis, heading)
+        g = hm.local_grid()
+        xs = pelvis[0] + np.cos(heading) * g[:, 0] - np.sin(heading) * g[:, 1]
+        truth = np.tan(np.radians(angle)) * xs - pelvis[2]
+        assert vals.shape == (77,)
+        np.testing.assert_allclose(vals, truth, atol=1e-3)
+    sim = Simulation(sc)
+    sim.reset()
+    pts = hm.world_points(pelvis, 0.7)
+    np.testing.assert_allclose(ray_heights(sim.model, sim.data, pts), sc.height(pts), atol=1e-3)
+
+
+def test_scene_cli_file_is_loadable(tmp_path):
+    p = tmp_path / "t.json"
+    Scene("terrain", {"kind": "rough", "amplitude": 0.03}, seed=5).save(p)
+    assert json.loads(p.read_text())["format"] == "freemotion.scene/1"
+    assert Scene.parse(str(p)).params["amplitude"] == 0.03
+    assert Scene.parse("flat").type == "flat"
