@@ -59,16 +59,18 @@ def bench_sim(seconds: float = 5.0) -> dict:
 
 
 def load_cmu(name: str, max_seconds: float | None = None) -> Clip | None:
-    """A CMU clip retargeted to the skeleton, or None while the BVH importer is missing."""
+    """A CMU clip retargeted to the skeleton (``freemotion.motion.bvh.read_bvh`` then
+    ``freemotion.motion.retarget.retarget``), or None while that importer is missing."""
     try:
-        from freemotion.motion import bvh  # noqa: F401  (the motion engineer's importer)
+        from freemotion.motion.bvh import read_bvh
+        from freemotion.motion.retarget import retarget
     except ImportError:
         return None
     path = CMU_DIR / f"{name}.bvh"
-    loader: Callable | None = getattr(bvh, "load_bvh_clip", None) or getattr(bvh, "read_bvh", None)
-    if loader is None or not path.exists():
+    if not path.exists():
         return None
-    clip = loader(path)
+    clip = retarget(read_bvh(path))
+    clip.meta.setdefault("name", name)
     if max_seconds is not None:
         clip = clip.slice(0, int(max_seconds * clip.fps) + 1)
     return clip

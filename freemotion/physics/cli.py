@@ -30,6 +30,19 @@ def _load_clip(spec: str):
         raise typer.BadParameter(str(e)) from None
 
 
+def _write_bvh(clip, path: Path) -> bool:
+    """Write a BVH with the motion package's exporter; False when it is not there."""
+    try:
+        from freemotion.motion.export_bvh import export_bvh
+    except ImportError:
+        try:
+            from freemotion.motion.bvh import write_bvh as export_bvh  # the brief's name
+        except ImportError:
+            return False
+    export_bvh(clip, path)
+    return True
+
+
 def register(app: typer.Typer, *, bench_app: typer.Typer, eval_app: typer.Typer) -> None:
     @app.command()
     def track(
@@ -65,12 +78,9 @@ def register(app: typer.Typer, *, bench_app: typer.Typer, eval_app: typer.Typer)
         out.mkdir(parents=True, exist_ok=True)
         res.clip.save(out / "motion.npz")
         notes = []
-        try:
-            from freemotion.motion.bvh import write_bvh
-
-            write_bvh(res.clip, out / "motion.bvh")
-        except ImportError:
-            notes.append("motion.bvh not written: freemotion.motion.bvh.write_bvh is not available")
+        if not _write_bvh(res.clip, out / "motion.bvh"):
+            notes.append("motion.bvh not written: the BVH exporter (freemotion.motion) is not "
+                         "available yet")
         # TODO: side-by-side video of reference and simulation once freemotion.render is on main.
         notes.append("video not written: the renderer (freemotion.render) is not available yet")
         metrics = clip_metrics(ref, res.clip)
