@@ -1,0 +1,61 @@
+"""`write_viewer`: one self-contained HTML page (no network, no CDN) that plays clips in 3D.
+
+The page is three source files of this package (``assets/viewer.html``, ``viewer.css``,
+``viewer.js``: FreeMotion's own small WebGL renderer with a Canvas-2D fallback) with the data of
+:func:`freemotion.viewer.scene_data.viewer_data` inlined as JSON.
+"""
+
+from __future__ import annotations
+
+import html
+import json
+from importlib.resources import files
+from pathlib import Path
+
+from freemotion.body.mjcf import ModelParts
+from freemotion.motion.clip import Clip
+from freemotion.viewer.scene_data import KeyframeInfo, ViewerError, viewer_data
+
+DEFAULT_TITLE = "FreeMotion viewer"
+
+
+def _asset(name: str) -> str:
+    return (files("freemotion.viewer") / "assets" / name).read_text(encoding="utf-8")
+
+
+def _json_for_script(obj: dict) -> str:
+    """JSON that is safe inside ``<script type="application/json">`` (no ``</script>``, no
+    ``<!--``)."""
+    text = json.dumps(obj, separators=(",", ":"), allow_nan=False)
+    return text.replace("<", "\\u003c").replace(">", "\\u003e").replace("&", "\\u0026")
+
+
+def render_page(data: dict) -> str:
+    """The HTML text of the page for viewer data ``data``."""
+    title = html.escape(data.get("title") or DEFAULT_TITLE)
+    page = _asset("viewer.html")
+    for marker, value in (("/*{{CSS}}*/", _asset("viewer.css")), ("/*{{JS}}*/", _asset("viewer.js")),
+                          ("{{DATA}}", _json_for_script(data)), ("{{TITLE}}", title)):
+        if marker not in page:
+            raise ViewerError(f"viewer.html lacks the placeholder {marker}")
+        page = page.replace(marker, value)
+    return page
+
+
+def write_viewer(
+    path: str | Path,
+    *,
+    clips: dict[str, Clip],
+    parts: ModelParts | None = None,
+    keyframes: list[KeyframeInfo] | None = None,
+    title: str = "",
+) -> Path:
+    """Write the viewer page for ``clips`` (name -> clip, e.g. ``{"kinematic": c1, "tracked":
+    c2}``; the first one drives the timeline's frame numbers) in the scene ``parts`` (MJCF
+    fragments; None: the default ground grid), with ``keyframes`` marked on the timeline.
+    Returns the path written."""
+    path = Path(path)
+    text = render_page(viewer_data(clips, parts, keyframes, title))
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(text, encoding="utf-8")
+    return path
