@@ -16,6 +16,11 @@ from freemotion.viewer import KeyframeInfo
 FPS = 20.0
 
 
+def bend(pose: Pose, joint: str, axis: str, delta_rad: float) -> None:
+    """Add ``delta_rad`` to one hinge of ``pose`` (so the standing pose's arms stay down)."""
+    pose.set_joint(joint, {axis: pose.joint_angles(joint)[axis] + delta_rad})
+
+
 def waving_clip(seconds: float = 2.0, *, drift: float = 0.4) -> Clip:
     """Standing, the right arm waving and the left knee bending, the pelvis moving forward."""
     n = int(round(seconds * FPS)) + 1
@@ -23,9 +28,9 @@ def waving_clip(seconds: float = 2.0, *, drift: float = 0.4) -> Clip:
     for i in range(n):
         t = i / FPS
         p = Pose.standing()
-        p.set_joint("right_shoulder", {"x": -math.radians(70) * abs(math.sin(2 * t))})
-        p.set_joint("left_knee", {"y": math.radians(50) * abs(math.sin(1.5 * t))})
-        p.set_joint("left_hip", {"y": -math.radians(30) * abs(math.sin(1.5 * t))})
+        bend(p, "right_shoulder", "x", -math.radians(70) * abs(math.sin(2 * t)))
+        bend(p, "left_knee", "y", math.radians(50) * abs(math.sin(1.5 * t)))
+        bend(p, "left_hip", "y", -math.radians(30) * abs(math.sin(1.5 * t)))
         p.root_pos = p.root_pos + np.array([drift * t, 0.0, 0.0])
         poses.append(p)
     return Clip.from_poses(poses, fps=FPS, meta={"source": "test"})

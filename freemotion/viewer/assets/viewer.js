@@ -13,7 +13,7 @@
     ghostAlpha: 0.35,          // kinematic clip when overlaid on the tracked one
     sky: [0.86, 0.89, 0.94],
     lightDir: normalize3([0.35, 0.85, 0.45]),   // toward the light
-    shadowRgba: [0.0, 0.0, 0.05, 0.22],
+    shadowRgba: [0.0, 0.0, 0.05, 0.3],
     fogStartM: 18, fogEndM: 55,
     canvas2dGridHalfM: 10,
   };
@@ -531,9 +531,19 @@
         if (pr.mesh === "sphere") {
           const c = toCam(pr.p);
           if (c[2] > -near) return;
-          const r = Math.max(pr.s[0], pr.s[1], pr.s[2]), sp = screen(c), rad = focal * r / -c[2];
+          // outline of the (ellipsoid's) projection, exact under a local orthographic view:
+          // the 2x2 covariance of its three projected semi-axes gives the ellipse's axes
+          const sp = screen(c), k = focal / -c[2];
+          let sxx = 0, sxy = 0, syy = 0;
+          for (let a = 0; a < 3; a++) {
+            const e = [0, 0, 0]; e[a] = pr.s[a];
+            const d = toCam(add3(pr.p, rotApply(pr.R, e))), ux = (d[0] - c[0]) * k, uy = -(d[1] - c[1]) * k;
+            sxx += ux * ux; sxy += ux * uy; syy += uy * uy;
+          }
+          const tr = (sxx + syy) / 2, det = Math.sqrt(Math.max(tr * tr - (sxx * syy - sxy * sxy), 0));
+          const r1 = Math.sqrt(tr + det), r2 = Math.sqrt(Math.max(tr - det, 0)), ang = 0.5 * Math.atan2(2 * sxy, sxx - syy);
           items.push({ depth: -c[2], paint: function () {
-            ctx.beginPath(); ctx.arc(sp[0], sp[1], rad, 0, 2 * Math.PI);
+            ctx.beginPath(); ctx.ellipse(sp[0], sp[1], r1, Math.max(r2, 0.5), ang, 0, 2 * Math.PI);
             ctx.fillStyle = shade(pr.rgba, 0.95); ctx.fill();
             ctx.strokeStyle = shade(pr.rgba, 0.55); ctx.lineWidth = 1; ctx.stroke();
           } });
