@@ -1,7 +1,7 @@
 """`write_viewer`: one self-contained HTML page (no network, no CDN) that plays clips in 3D.
 
-The page is three source files of this package (``assets/viewer.html``, ``viewer.css``,
-``viewer.js``: FreeMotion's own small WebGL renderer with a Canvas-2D fallback) with the data of
+The page is two source files of this package (``assets/viewer.html`` with its style sheet, and
+``assets/viewer.js``: FreeMotion's own small WebGL renderer with a Canvas-2D fallback) with the data of
 :func:`freemotion.viewer.scene_data.viewer_data` inlined as JSON.
 """
 
@@ -34,7 +34,7 @@ def render_page(data: dict) -> str:
     """The HTML text of the page for viewer data ``data``."""
     title = html.escape(data.get("title") or DEFAULT_TITLE)
     page = _asset("viewer.html")
-    for marker, value in (("/*{{CSS}}*/", _asset("viewer.css")), ("/*{{JS}}*/", _asset("viewer.js")),
+    for marker, value in (("/*{{JS}}*/", _asset("viewer.js")),
                           ("{{DATA}}", _json_for_script(data)), ("{{TITLE}}", title)):
         if marker not in page:
             raise ViewerError(f"viewer.html lacks the placeholder {marker}")

@@ -164,8 +164,8 @@ def world_geoms(model: mujoco.MjModel) -> list[dict]:
 
 
 def default_ground() -> dict:
-    """The ground the pictures have (an infinite plane at z = 0, MuJoCo frame) for a page whose
-    scene has no plane and no height field of its own."""
+    """The ground the pictures have (an infinite plane at z = 0, MuJoCo frame) for a page without
+    any scenery."""
     return {"name": "fm_default_ground", "type": "plane", "size": [0.0, 0.0, GRID_CELL_M],
             "pos": _r(mj_to_agent(np.zeros(3))), "quat": _r(_quat_xyzw(AGENT_FROM_MJ)),
             "rgba": _r([*GROUND_RGB[0], 1.0])}
@@ -236,7 +236,7 @@ def viewer_data(clips: dict[str, Clip], parts: ModelParts | None = None,
             raise ViewerError(f"clip {name!r} is a {type(clip).__name__}, expected a Clip")
     model = compile_model(parts)
     scenery = world_geoms(model)
-    if not any(g["type"] in ("plane", "hfield") for g in scenery):
+    if not scenery:  # no scene at all; a scene without a floor (a pit of stepping stones) keeps none
         scenery.append(default_ground())
     keyframes = sorted(keyframes or [], key=lambda k: k.time_s)
     for k in keyframes:

@@ -109,7 +109,7 @@ def test_canvas_is_drawn_with_both_sides_coloured(page, tmp_path):
 
 
 def test_play_advances_the_frame_counter(page):
-    page.evaluate("viewer.pause(); viewer.seek(0)")
+    page.evaluate("viewer.pause(); viewer.seek(0); viewer.setSpeed(0.5)")  # 4 s of playing
     assert page.evaluate("document.getElementById('fm-frame').textContent").startswith("frame 0 /")
     page.click("#fm-play")
     assert page.evaluate("viewer.state.playing") is True
@@ -122,6 +122,7 @@ def test_play_advances_the_frame_counter(page):
     frame = page.evaluate("viewer.state.frame")
     time.sleep(0.3)
     assert page.evaluate("viewer.state.frame") == frame
+    page.evaluate("viewer.setSpeed(1)")
 
 
 def test_keyframe_marker_jumps_and_shows_text_and_picture(page):

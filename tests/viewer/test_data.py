@@ -113,6 +113,15 @@ def test_no_scene_gets_the_default_ground(data):
     assert np.allclose(normal, [0.0, 1.0, 0.0], atol=1e-6)
 
 
+def test_a_scene_without_floor_gets_no_ground():
+    from freemotion.body.mjcf import ModelParts
+
+    parts = ModelParts(worldbody_xml='<geom name="stone" type="box" size="0.3 0.3 0.05" '
+                                     'pos="1 0 -0.05"/>')
+    d = viewer_data({"k": standing_clip()}, parts=parts)
+    assert [g["name"] for g in d["world_geoms"]] == ["stone"]
+
+
 def test_scene_geoms_are_exported_in_the_y_up_world():
     d = viewer_data({"k": standing_clip()}, parts=scene_parts())
     by = {g["name"]: g for g in d["world_geoms"]}
