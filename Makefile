@@ -25,6 +25,7 @@ test: setup
 bench: setup
 	$(VENV)/bin/freemotion bench commands --json
 	$(VENV)/bin/freemotion bench render --json
+	$(VENV)/bin/freemotion bench viewer --json
 
 clean:
 	rm -rf $(VENV) out

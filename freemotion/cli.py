@@ -26,6 +26,7 @@ _COMMAND_MODULES = (
     "freemotion.physics.cli",
     "freemotion.tracking.cli",
     "freemotion.agents.cli",
+    "freemotion.viewer.cli",
     "freemotion.tasks.cli",
 )
 
