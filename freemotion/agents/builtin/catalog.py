@@ -1,0 +1,393 @@
+"""The builtin planner's catalogue: parametric motions and style modifiers.
+
+A :class:`Motion` is a list of keyframe :class:`Step` s (a :class:`~.posture.Posture`, an
+interval in seconds and a general description); :class:`Style` s change amplitudes, tempo and
+posture. The 12 HumanAct12 actions and the paper's 8 styles are covered, plus stand, squat,
+wave, kick, lie down and reach. Instructions are recognised by keywords and synonyms
+(:func:`recognise`); anything else is refused with the catalogue listed — this is a baseline
+for offline runs and tests, not an open-set model.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass, field, replace
+
+from freemotion.agents.builtin.posture import Posture
+
+
+class CatalogueError(ValueError):
+    """An instruction outside the builtin catalogue."""
+
+
+@dataclass(frozen=True)
+class Step:
+    posture: Posture
+    interval_s: float
+    general: str
+
+
+@dataclass(frozen=True)
+class Motion:
+    name: str
+    pattern: str  # regex of keywords and synonyms
+    variants: tuple[tuple[Step, ...], ...]
+    summary: str
+
+    def matches(self, text: str) -> bool:
+        return re.search(self.pattern, text) is not None
+
+
+#: Posture angles scaled by a style's amplitude (the rest are offsets/placement).
+DYNAMIC = ("hip_l", "hip_r", "knee_l", "knee_r", "sh_l", "sh_r", "sh_out_l", "sh_out_r",
+           "elb_l", "elb_r", "spine", "spine_twist", "chest", "neck", "ankle_l", "ankle_r")
+
+
+@dataclass(frozen=True)
+class Style:
+    """``tempo`` multiplies intervals; ``amplitude`` multiplies the :data:`DYNAMIC` angles (and
+    steps); ``offsets`` are added to every keyframe; ``sway`` alternates a sideways lean (deg)
+    and ``bounce`` an extra knee bend (deg) from keyframe to keyframe."""
+
+    name: str
+    pattern: str
+    phrase: str
+    tempo: float = 1.0
+    amplitude: float = 1.0
+    arm_amplitude: float = 1.0
+    offsets: dict[str, float] = field(default_factory=dict)
+    sway: float = 0.0
+    bounce: float = 0.0
+
+    def apply(self, step: Step, index: int) -> Step:
+        angles: dict[str, float] = {}
+        for k, v in step.posture.angles.items():
+            scale = self.amplitude * (self.arm_amplitude if k.startswith(("sh", "elb")) else 1.0)
+            angles[k] = v * scale if k in DYNAMIC else v
+        for k, v in self.offsets.items():
+            angles[k] = angles.get(k, 0.0) + v
+        sign = 1.0 if index % 2 == 0 else -1.0
+        if self.sway:
+            angles["spine_side"] = angles.get("spine_side", 0.0) + sign * self.sway
+            angles["neck_side"] = angles.get("neck_side", 0.0) - sign * 0.6 * self.sway
+        if self.bounce and index % 2 == 0:
+            for k in ("knee_l", "knee_r"):
+                angles[k] = angles.get(k, 0.0) + self.bounce
+        p = step.posture
+        posture = replace(p, angles=angles, advance=p.advance * self.amplitude,
+                          side=p.side + (sign * 0.04 if self.sway and p.anchor is None else 0.0))
+        general = step.general.rstrip(".") + f", {self.phrase}." if self.phrase else step.general
+        return Step(posture, round(step.interval_s * self.tempo, 3), general)
+
+
+NEUTRAL = Style("neutral", r"(?!)", "")
+
+STYLES: tuple[Style, ...] = (
+    Style("happy", r"happ|joyful|cheerful|excited|glad|joyous", "happily, with bouncy arms",
+          tempo=0.9, arm_amplitude=1.4, offsets={"neck": -5, "spine": -3, "elb_l": 15,
+                                                 "elb_r": 15}, bounce=8),
+    Style("proud", r"proud|confident|arrogant|haught", "proudly, chest up and head high",
+          tempo=1.1, offsets={"spine": -8, "chest": -5, "neck": -12}),
+    Style("angry", r"angr|furious|\bmad\b|rage|annoyed", "angrily, fast and forceful",
+          tempo=0.8, amplitude=1.25, offsets={"spine": 8, "neck": 5, "elb_l": 25, "elb_r": 25}),
+    Style("childlike", r"child|\bkids?\b|toddler|little (?:girl|boy)",
+          "like a child, bouncy and quick", tempo=0.8, amplitude=1.15, arm_amplitude=1.2,
+          offsets={"neck": -5}, bounce=10),
+    Style("depressed", r"depress|\bsad|gloom|dejected|upset|miserable",
+          "depressed, head down and slow", tempo=1.4, amplitude=0.5,
+          offsets={"neck": 30, "spine": 12, "chest": 5}),
+    Style("drunk", r"drunk|tipsy|intoxicated|wasted", "like a drunk, swaying from side to side",
+          tempo=1.25, amplitude=0.9, offsets={"spine": 5, "hip_out_l": 4, "hip_out_r": 4},
+          sway=10),
+    Style("old", r"\bold\b|elder|\baged\b|grandp|grandm|senior",
+          "like an old person, slow with a bent back", tempo=1.5, amplitude=0.6,
+          offsets={"spine": 22, "neck": -8, "knee_l": 10, "knee_r": 10, "hip_l": 6,
+                   "hip_r": 6, "elb_l": 15, "elb_r": 15}),
+    Style("heavy", r"heav|\bfat\b|overweight|obese|\bbig\b",
+          "heavily, with a wide stance and slow steps", tempo=1.3, amplitude=0.8,
+          offsets={"hip_out_l": 7, "hip_out_r": 7, "knee_l": 6, "knee_r": 6, "sh_out_l": 15,
+                   "sh_out_r": 15, "spine": 4}),
+)
+
+
+def P(anchor: str | None = "left", **kw) -> Posture:  # noqa: N802 - a table helper
+    place = {k: kw.pop(k) for k in ("advance", "side", "lift", "yaw", "pitch", "feet_follow")
+             if k in kw}
+    return Posture(angles=kw, anchor=anchor, **place)
+
+
+STAND = dict()
+ARMS_REST: dict[str, float] = {}
+
+
+def _walk(step: float = 22.0, back: float = 15.0, arm: float = 20.0) -> tuple[Step, ...]:
+    def contact(front: str, dt: float) -> Step:
+        f, b = front[0], ("r" if front == "left" else "l")
+        stance = "right" if front == "left" else "left"
+        return Step(P(stance, **{f"hip_{f}": step, f"knee_{f}": 5, f"ankle_{f}": 12,
+                                 f"hip_{b}": -back, f"knee_{b}": 10, f"ankle_{b}": -10,
+                                 f"sh_{b}": arm, f"sh_{f}": -arm, "elb_l": 15, "elb_r": 15,
+                                 "spine": 3}), dt,
+                    f"The {front} heel touches the ground one step ahead while the other foot "
+                    f"pushes off behind; the arms swing opposite to the legs")
+
+    def passing(swing: str, dt: float) -> Step:
+        s, t = swing[0], ("r" if swing == "left" else "l")
+        stance = "right" if swing == "left" else "left"
+        return Step(P(stance, **{f"hip_{s}": 15, f"knee_{s}": 45, f"ankle_{s}": 5,
+                                 f"hip_{t}": -2, f"knee_{t}": 5, "elb_l": 12, "elb_r": 12,
+                                 "spine": 3}), dt,
+                    f"The {swing} leg swings forward past the standing {('right' if swing == 'left' else 'left')} "
+                    f"leg with the knee bent, the body passes over the supporting foot")
+
+    stop = Step(P("left"), 0.5, "The right foot closes beside the left and the humanoid "
+                               "stands upright with the arms relaxed")
+    return (contact("right", 0.45), passing("left", 0.4), contact("left", 0.4),
+            passing("right", 0.4), contact("right", 0.4), passing("left", 0.4),
+            contact("left", 0.4), stop)
+
+
+def _run() -> tuple[Step, ...]:
+    def stance(front: str) -> Step:
+        f, b = front[0], ("r" if front == "left" else "l")
+        return Step(P(None, advance=0.45, **{f"hip_{f}": 30, f"knee_{f}": 25, f"hip_{b}": -25,
+                                             f"knee_{b}": 35, f"ankle_{b}": -20, f"sh_{b}": 40,
+                                             f"sh_{f}": -35, "elb_l": 90, "elb_r": 90,
+                                             "spine": 10}), 0.22,
+                    f"Running: the {front} foot lands ahead under a leaning body while the other "
+                    f"leg pushes off; the bent arms pump opposite to the legs")
+
+    def flight(front: str) -> Step:
+        f, b = front[0], ("r" if front == "left" else "l")
+        return Step(P(None, advance=0.4, lift=0.08, **{f"hip_{f}": 35, f"knee_{f}": 60,
+                                                       f"hip_{b}": -15, f"knee_{b}": 70,
+                                                       f"sh_{b}": 30, f"sh_{f}": -30,
+                                                       "elb_l": 90, "elb_r": 90, "spine": 10}),
+                    0.18, f"Both feet are off the ground in the flight phase, the {front} knee "
+                          f"drives forward and the rear heel folds up")
+
+    stop = Step(P("left", hip_r=10, knee_r=10), 0.5,
+                "The humanoid slows down, brings the feet together and stands upright")
+    return (stance("right"), flight("left"), stance("left"), flight("right"), stance("right"),
+            flight("left"), stance("left"), stop)
+
+
+def _jump(advance: float = 0.0) -> tuple[Step, ...]:
+    return (
+        Step(P("left", hip_l=55, hip_r=55, knee_l=85, knee_r=85, spine=35, sh_l=-40, sh_r=-40,
+               elb_l=10, elb_r=10), 0.5,
+             "The humanoid crouches to prepare the jump, knees and hips bent, arms swung back"),
+        Step(P("left", ankle_l=-25, ankle_r=-25, sh_l=150, sh_r=150, spine=5), 0.2,
+             "The humanoid pushes off, legs extended, rising onto the toes with the arms swinging "
+             "up"),
+        Step(P(None, advance=advance, lift=0.28, hip_l=35, hip_r=35, knee_l=60, knee_r=60,
+               sh_l=120, sh_r=120, spine=10), 0.25,
+             "The humanoid is in the air at the top of the jump with the knees tucked"),
+        Step(P(None, advance=advance * 0.3, hip_l=45, hip_r=45, knee_l=70, knee_r=70, spine=25,
+               sh_l=40, sh_r=40, elb_l=20, elb_r=20), 0.25,
+             "The humanoid lands softly on both feet, knees bent to absorb the impact"),
+        Step(P("left"), 0.5, "The humanoid straightens up and stands with the arms relaxed"),
+    )
+
+
+def _hand_to_mouth(head_back: float, rest_elbow: float) -> tuple[Step, ...]:
+    return (
+        Step(P("left", sh_r=50, sh_out_r=8, elb_r=140), 0.8,
+             "The right hand rises to the mouth, the elbow bent and close to the body"),
+        Step(P("left", sh_r=62, sh_out_r=8, elb_r=145, neck=-head_back), 0.7,
+             "The right hand stays at the mouth while the head tilts"),
+        Step(P("left", sh_r=25, elb_r=rest_elbow), 0.6,
+             "The right hand lowers to the front of the belly"),
+        Step(P("left", sh_r=50, sh_out_r=8, elb_r=140, neck=-head_back * 0.5), 0.6,
+             "The right hand rises to the mouth again"),
+        Step(P("left"), 0.7, "The right arm lowers and the humanoid stands relaxed"),
+    )
+
+
+def _warm_up_horizontal() -> tuple[Step, ...]:
+    return (
+        Step(P("left", sh_out_l=75, sh_out_r=75), 0.8,
+             "Both arms extend horizontally to the sides at shoulder height"),
+        Step(P("left", sh_out_l=75, sh_out_r=75, spine_twist=30), 0.8,
+             "With the arms extended the torso twists to the left"),
+        Step(P("left", sh_out_l=75, sh_out_r=75, spine_twist=-30), 1.0,
+             "With the arms extended the torso twists to the right"),
+        Step(P("left", sh_out_l=75, sh_out_r=75), 0.8,
+             "The torso turns back to the front, arms still horizontal"),
+        Step(P("left"), 0.8, "The arms lower to the sides and the humanoid stands relaxed"),
+    )
+
+
+def _warm_up_vertical() -> tuple[Step, ...]:
+    return (
+        Step(P("left", sh_l=160, sh_r=160), 0.8, "Both arms swing forward and up above the head"),
+        Step(P("left", sh_l=-35, sh_r=-35, knee_l=15, knee_r=15, hip_l=10, hip_r=10), 0.8,
+             "The arms swing down and back while the knees bend slightly"),
+        Step(P("left", sh_l=160, sh_r=160), 0.8, "The arms swing up above the head again"),
+        Step(P("left"), 0.8, "The arms come down to the sides and the humanoid stands relaxed"),
+    )
+
+
+MOTIONS: tuple[Motion, ...] = (
+    Motion("turn steering wheel", r"steer|wheel|\bdriv", (
+        (Step(P("left", sh_l=60, sh_r=60, elb_l=50, elb_r=50, sh_out_l=5, sh_out_r=5), 0.7,
+              "Both hands reach forward and hold a steering wheel at chest height"),
+         Step(P("left", sh_l=78, sh_r=42, elb_l=55, elb_r=45, spine_twist=-4), 0.7,
+              "The hands turn the wheel to the right: the left hand rises, the right lowers"),
+         Step(P("left", sh_l=42, sh_r=78, elb_l=45, elb_r=55, spine_twist=4), 0.9,
+              "The hands turn the wheel to the left: the right hand rises, the left lowers"),
+         Step(P("left", sh_l=60, sh_r=60, elb_l=50, elb_r=50), 0.6,
+              "The wheel is back in the centre, both hands level"),
+         Step(P("left"), 0.7, "The hands let go and the arms rest at the sides")),),
+        "both hands turn a steering wheel right, then left"),
+    Motion("lift dumbbell", r"dumbbell|barbell|weights?\b|bicep|\bcurl|\blift", (
+        (Step(P("left", elb_l=130, elb_r=130, sh_l=10, sh_r=10, knee_l=5, knee_r=5), 0.8,
+              "Both forearms curl the dumbbells up to the shoulders, elbows by the sides"),
+         Step(P("left", elb_l=10, elb_r=10, knee_l=5, knee_r=5), 0.8,
+              "The dumbbells lower until the arms are almost straight"),
+         Step(P("left", elb_l=130, elb_r=130, sh_l=10, sh_r=10, knee_l=5, knee_r=5), 0.8,
+              "The dumbbells curl up again"),
+         Step(P("left"), 0.8, "The arms lower and the humanoid stands relaxed")),),
+        "two dumbbell curls"),
+    Motion("warm up", r"warm[\s_-]*up|warmup|stretch|exercis|calisthen",
+           (_warm_up_horizontal(), _warm_up_vertical()),
+           "arms extended horizontally with torso twists, or arms swung vertically"),
+    Motion("lie down", r"\blie\b|\blies\b|\blying\b|\blay\b|\blays\b|reclin", (
+        (Step(P("left", hip_l=80, hip_r=80, knee_l=115, knee_r=115, spine=40, sh_l=40,
+                sh_r=40), 1.0, "The humanoid crouches down low, hands forward"),
+         Step(P(None, advance=0.0, hip_l=85, hip_r=85, knee_l=25, knee_r=25, spine=5, sh_l=-25,
+                sh_r=-25), 1.0,
+              "The humanoid sits on the ground with the legs stretched forward and the hands "
+              "behind"),
+         Step(P(None, pitch=-88, feet_follow=True, sh_l=5, sh_r=5), 1.2,
+              "The pelvis tilts 88 degrees backward and the humanoid lies on its back, legs "
+              "straight and arms along the body")),),
+        "crouch, sit on the ground, lie on the back"),
+    Motion("sit", r"\bsit|\bsat\b|chair|\bseat|bench|stool", (
+        (Step(P("left", hip_l=40, hip_r=40, knee_l=45, knee_r=45, spine=25, sh_l=30, sh_r=30),
+              0.7, "The humanoid bends the knees and hips and leans forward to sit down"),
+         Step(P("left", hip_l=85, hip_r=85, knee_l=90, knee_r=90, spine=15, sh_l=15, sh_r=15,
+                elb_l=30, elb_r=30), 0.8,
+              "The humanoid sits, thighs horizontal, knees bent 90 degrees, hands on the thighs"),
+         Step(P("left", hip_l=85, hip_r=85, knee_l=90, knee_r=90, sh_l=15, sh_r=15, elb_l=30,
+                elb_r=30), 0.8, "The humanoid sits upright and rests")),),
+        "sit down on a seat"),
+    Motion("reach", r"reach|grab|\bpick|touch", (
+        (Step(P("left", sh_r=88, elb_r=5, spine=20, sh_l=-10, knee_l=8, knee_r=8, hip_l=8,
+                hip_r=8), 0.8, "The humanoid leans forward and reaches out with the right hand"),
+         Step(P("left", sh_r=95, elb_r=0, spine=25, sh_l=-10, knee_l=8, knee_r=8, hip_l=8,
+                hip_r=8), 0.5, "The right hand stretches a little further to touch the target"),
+         Step(P("left"), 0.8, "The humanoid straightens up and lowers the arm")),),
+        "reach forward with the right hand"),
+    Motion("phone", r"phone|\bcall|cellphone|mobile", (
+        (Step(P("left", sh_r=25, sh_out_r=35, elb_r=150, neck_side=-8), 0.8,
+              "The right hand raises a phone to the right ear"),
+         Step(P("left", sh_r=25, sh_out_r=35, elb_r=150, neck_side=-8, neck=8, neck_turn=-10),
+              1.0, "The humanoid talks on the phone, head slightly down and turned"),
+         Step(P("left"), 0.8, "The right arm lowers and the humanoid stands relaxed")),),
+        "hold a phone to the ear"),
+    Motion("drink", r"drink|\bsip|\bcup\b|glass|bottle", (_hand_to_mouth(20, 80),),
+           "raise a cup to the mouth twice"),
+    Motion("eat", r"\beat|\bate\b|food|\bbite|snack|meal", (_hand_to_mouth(-10, 100),),
+           "bring food to the mouth twice, head slightly down"),
+    Motion("boxing", r"\bbox|punch|\bjab|fight|spar", (
+        (Step(P("left", sh_l=55, sh_r=55, sh_out_l=10, sh_out_r=10, elb_l=120, elb_r=120,
+                knee_l=15, knee_r=15, hip_l=10, hip_r=10, spine=10), 0.5,
+              "The humanoid raises the fists in a boxing guard, knees slightly bent"),
+         Step(P("left", sh_l=85, sh_r=55, elb_l=10, elb_r=120, sh_out_r=10, knee_l=15,
+                knee_r=15, hip_l=10, hip_r=10, spine=10, spine_twist=-12), 0.25,
+              "The left fist jabs straight forward while the right guards the chin"),
+         Step(P("left", sh_l=55, sh_r=55, sh_out_l=10, sh_out_r=10, elb_l=120, elb_r=120,
+                knee_l=15, knee_r=15, hip_l=10, hip_r=10, spine=10), 0.25,
+              "The left fist returns to the guard"),
+         Step(P("left", sh_l=55, sh_r=85, elb_l=120, elb_r=10, sh_out_l=10, knee_l=15,
+                knee_r=15, hip_l=10, hip_r=10, spine=10, spine_twist=15), 0.25,
+              "The right fist punches forward with the torso turning into the cross"),
+         Step(P("left", sh_l=55, sh_r=55, sh_out_l=10, sh_out_r=10, elb_l=120, elb_r=120,
+                knee_l=15, knee_r=15, hip_l=10, hip_r=10, spine=10), 0.3,
+              "Both fists are back in the guard"),
+         Step(P("left"), 0.6, "The humanoid lowers the fists and stands relaxed")),),
+        "guard, left jab, right cross"),
+    Motion("throw", r"throw|threw|toss|hurl|\bpitch", (
+        (Step(P("right", sh_r=-30, sh_out_r=70, elb_r=90, sh_l=60, spine_twist=-25, spine=-5),
+              0.7, "The right arm winds up behind the head while the left arm points forward and "
+                   "the torso turns to the right"),
+         Step(P("right", hip_l=22, knee_l=10, hip_r=-12, knee_r=10, sh_r=-30, sh_out_r=70,
+                elb_r=90, sh_l=50, spine_twist=-20), 0.35,
+              "The left foot steps forward with the throwing arm still cocked back"),
+         Step(P("left", hip_l=15, knee_l=15, hip_r=-20, knee_r=15, ankle_r=-15, sh_r=130,
+                elb_r=15, sh_l=-10, spine_twist=20, spine=20), 0.2,
+              "The right arm whips forward over the shoulder and releases the ball"),
+         Step(P("left", hip_l=15, knee_l=20, hip_r=-20, knee_r=20, ankle_r=-15, sh_r=40,
+                elb_r=15, spine_twist=25, spine=30), 0.3,
+              "The throwing arm follows through down across the body, torso bent forward"),
+         Step(P("left"), 0.7, "The humanoid recovers and stands upright")),),
+        "wind up, step, overhand throw, follow through"),
+    Motion("kick", r"kick", (
+        (Step(P("left", hip_r=60, knee_r=90, sh_l=40, sh_r=40, elb_l=90, elb_r=90), 0.45,
+              "The right knee lifts high in a chamber, the arms up in a guard"),
+         Step(P("left", hip_r=80, knee_r=0, ankle_r=-20, spine=-10, sh_l=40, sh_r=40, elb_l=90,
+                elb_r=90), 0.2, "The right leg snaps forward in a front kick"),
+         Step(P("left", hip_r=60, knee_r=90, sh_l=40, sh_r=40, elb_l=90, elb_r=90), 0.25,
+              "The right leg retracts to the chamber"),
+         Step(P("left"), 0.5, "The right foot returns to the ground beside the left")),),
+        "a right front kick"),
+    Motion("jump", r"jump|\bhop|leap", (_jump(),), "crouch, take off, flight, landing"),
+    Motion("run", r"\brun|\bjog|sprint|dash", (_run(),), "two running strides"),
+    Motion("walk", r"walk|stroll|march|\bstep|strut|stride|wander|\bpace", (_walk(),),
+           "two walking cycles forward, then the feet close"),
+    Motion("squat", r"squat|crouch|knee bend|deep knee", (
+        (Step(P("left", hip_l=90, hip_r=90, knee_l=110, knee_r=110, spine=35, sh_l=80, sh_r=80),
+              0.9, "The humanoid squats down, thighs horizontal, arms stretched forward"),
+         Step(P("left"), 0.9, "The humanoid stands back up"),
+         Step(P("left", hip_l=90, hip_r=90, knee_l=110, knee_r=110, spine=35, sh_l=80, sh_r=80),
+              0.9, "The humanoid squats down again"),
+         Step(P("left"), 0.9, "The humanoid stands back up with the arms relaxed")),),
+        "two squats"),
+    Motion("wave", r"wave|waving|greet|hello|\bhi\b|goodbye|bye", (
+        (Step(P("left", sh_out_r=130, elb_r=40), 0.6,
+              "The right arm rises sideways above the shoulder with the elbow bent"),
+         Step(P("left", sh_out_r=145, elb_r=10), 0.3, "The right hand waves outward"),
+         Step(P("left", sh_out_r=125, elb_r=60), 0.3, "The right hand waves inward"),
+         Step(P("left", sh_out_r=145, elb_r=10), 0.3, "The right hand waves outward again"),
+         Step(P("left"), 0.6, "The right arm lowers to the side")),),
+        "raise the right hand and wave"),
+    Motion("stand", r"\bstand|\bidle|\bstill\b|\bstay|\bwait", (
+        (Step(P("left", spine_side=3, neck=5, hip_out_l=2), 1.0,
+              "The humanoid stands and shifts its weight slightly to the left"),
+         Step(P("left"), 1.0, "The humanoid stands upright and still")),),
+        "stand and shift the weight"),
+)
+
+
+def catalogue_text() -> str:
+    """The catalogue as one line (for error messages and docs)."""
+    return ("motions: " + ", ".join(m.name for m in MOTIONS) + "; styles: "
+            + ", ".join(s.name for s in STYLES))
+
+
+def recognise(instruction: str) -> tuple[Motion, Style]:
+    """The catalogue motion and style an instruction asks for.
+
+    Raises:
+        CatalogueError: no motion of the catalogue is recognised.
+    """
+    text = " " + re.sub(r"[_\s]+", " ", instruction.lower()) + " "
+    motion = next((m for m in MOTIONS if m.matches(text)), None)
+    if motion is None:
+        raise CatalogueError(
+            f"the builtin planner does not know the motion {instruction.strip()!r}: it is an "
+            f"offline baseline with a fixed catalogue ({catalogue_text()}); configure a "
+            "multimodal model with --llm (e.g. openai:gpt-4o) for open-set instructions")
+    style = next((s for s in STYLES if re.search(s.pattern, text)), NEUTRAL)
+    return motion, style
+
+
+def plan_steps(instruction: str, variant: int = 0) -> tuple[Motion, Style, list[Step]]:
+    """The styled keyframe steps of an instruction (``variant`` picks among the motion's
+    variants, modulo their number)."""
+    motion, style = recognise(instruction)
+    steps = motion.variants[variant % len(motion.variants)]
+    if motion.name == "jump" and re.search(r"forward|over|across|ahead", instruction.lower()):
+        steps = _jump(advance=0.5)
+    return motion, style, [style.apply(s, i) for i, s in enumerate(steps)]

@@ -1,0 +1,330 @@
+"""The ``builtin`` chat model: an offline, deterministic procedural planner.
+
+It answers the two agents' prompts the way a multimodal model would, in their text formats:
+
+* **designer** prompts: it recognises the instruction (:func:`.catalog.recognise`), plans the
+  styled keyframes as target poses (:class:`.posture.PostureBuilder`), and answers keyframe
+  *k* (counted from its earlier answers in the conversation) with an analysis and a
+  ``[Start of description] … [End of description]`` block — general and body-part
+  descriptions, whose target joint positions are written out (``left_knee at [x, y, z]``),
+  the pelvis movement measured from the coordinates in the prompt, and the interval — and
+  with "Done" after the last one.
+* **animator** prompts: it reads its part, the targets in the part's description and the
+  current joint coordinates *from the prompt text* (the first turn, then each feedback), and
+  answers one command toward the targets (joint movements down the chain, an end-effector
+  movement when a joint cannot get there, pelvis movement with the planted feet as support
+  points), or "Done" once every target is within :data:`TOLERANCE_M`.
+
+Nothing is shared with the session but text, so parsing, commands and IK are exercised for
+real. Variants and small amplitude changes come from the request's seed unless the temperature
+is 0. It is a baseline for a fixed catalogue, not an open-set model.
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Sequence
+from functools import lru_cache
+
+import numpy as np
+
+from freemotion.agents.builtin.catalog import CatalogueError, Step, plan_steps
+from freemotion.agents.builtin.posture import PostureBuilder
+from freemotion.agents.coordinates import format_vector, parse_joint_coordinates
+from freemotion.agents.spec import (
+    DESCRIBED_PARTS,
+    PART_LABELS,
+    KeyframeSpec,
+    PelvisMovement,
+    PelvisRotation,
+)
+from freemotion.body.pose import Pose
+from freemotion.body.skeleton import SKELETON
+from freemotion.commands import CommandError, format_command, parse_command, part_commands
+from freemotion.commands.types import (
+    EndEffectorMovement,
+    JointMovement,
+    JointRoll,
+    PelvisWithoutSupport,
+    PelvisWithSupport,
+)
+from freemotion.llm import ChatModel, Completion, GenerationParams, LLMResponseError, Message
+
+#: A target counts as reached within this distance (metres).
+TOLERANCE_M = 0.02
+#: Joint movements tried per joint before moving on.
+TRIES_PER_JOINT = 2
+#: An ankle below this height (m) is planted: a support point of the pelvis command.
+PLANTED_ANKLE_M = 0.15
+#: Joints whose targets each part chases, proximal first (their parents are in the part).
+PART_TARGETS: dict[str, tuple[str, ...]] = {
+    part: part_commands(part)[0].choices for part in DESCRIBED_PARTS}
+
+_INSTRUCTION = re.compile(r"The motion needs to do is:\s*(.*?)\.\s*The current posture",
+                          re.DOTALL)
+_PART = re.compile(r"adjust the humanoid's (.+?) pose")
+_GENERAL = re.compile(r"The general target pose description is:\s*(.*?)\s*The partial "
+                      r"description of his", re.DOTALL)
+_PARTIAL = re.compile(r"The partial description of his .+? is:\s*(.*?)\s*The humanoid's current "
+                      r"joint list", re.DOTALL)
+_TARGET = re.compile(r"\b([a-z_]+) at \[([^\]]+)\]")
+_PITCH = re.compile(r"pelvis tilts (\d+(?:\.\d+)?) degrees (backward|forward)", re.IGNORECASE)
+_MOVE = re.compile(r"moves\s+(.*?)(?:\.\s|\.$)", re.DOTALL)
+
+
+def _words(deg: float, pos: str, neg: str) -> str | None:
+    if abs(deg) < 3:
+        return None
+    return f"{pos if deg > 0 else neg} about {abs(deg):.0f} degrees"
+
+
+class BuiltinPlanner(ChatModel):
+    """See the module docstring. ``name`` is ``"builtin"``."""
+
+    def __init__(self, name: str = "builtin"):
+        self.name = name
+        self.builder = PostureBuilder()
+
+    # --- dispatch ----------------------------------------------------------------------------
+    def complete(self, messages: Sequence[Message], params: GenerationParams) -> Completion:
+        first = next((m.text for m in messages if m.role == "user"), "")
+        if "human motion animation designer" in first:
+            text = self._designer(messages, params)
+        elif "humanoid motion animator" in first:
+            text = self._animator(messages)
+        else:
+            raise LLMResponseError("the builtin planner only answers FreeMotion's keyframe "
+                                   "designer and animator prompts")
+        return Completion(text=text, model=self.name, input_tokens=sum(
+            len(m.text.split()) for m in messages), output_tokens=len(text.split()),
+            latency_s=0.0, cached=False, attempts=0, stop_reason="stop")
+
+    # --- designer ----------------------------------------------------------------------------
+    @lru_cache(maxsize=64)
+    def _plan(self, instruction: str, variant: int, jitter: float) -> tuple[str, str, list[Step],
+                                                                             list[Pose]]:
+        motion, style, steps = plan_steps(instruction, variant)
+        if jitter != 1.0:
+            from dataclasses import replace
+
+            steps = [Step(replace(s.posture, angles={k: v * jitter for k, v in
+                                                      s.posture.angles.items()}),
+                          s.interval_s, s.general) for s in steps]
+        poses, prev, heading = [], Pose.standing(), 0.0
+        for s in steps:
+            pose = self.builder.build(s.posture, prev, heading)
+            heading += s.posture.yaw
+            poses.append(pose)
+            prev = pose
+        return motion.name, style.name, steps, poses
+
+    def _designer(self, messages: Sequence[Message], params: GenerationParams) -> str:
+        m = _INSTRUCTION.search(messages[0].text)
+        instruction = m.group(1).strip() if m else ""
+        sampled = params.temperature is None or params.temperature > 0
+        rng = np.random.default_rng(params.seed if sampled and params.seed is not None else 0)
+        variant = int(rng.integers(0, 1 << 16)) if sampled else 0
+        jitter = float(1.0 + 0.08 * rng.uniform(-1, 1)) if sampled else 1.0
+        try:
+            motion, style, steps, poses = self._plan(instruction, variant, round(jitter, 4))
+        except CatalogueError as e:
+            raise LLMResponseError(str(e)) from None
+        k = sum(1 for x in messages if x.role == "assistant"
+                and "[Start of description]" in x.text)
+        body_parts = "Left leg next-keyframe posture" in messages[0].text
+        style_text = "" if style == "neutral" else f" in the style '{style}'"
+        if k >= len(steps):
+            return (f"The {motion} motion{style_text} has been completed after {len(steps)} "
+                    "keyframes.\n\nDone")
+        current = parse_joint_coordinates(messages[-1].text)
+        step, pose = steps[k], poses[k]
+        spec = self._spec(step, pose, current.get("pelvis"), body_parts, k)
+        analysis = (f"The instruction asks for the motion '{motion}'{style_text}. I decompose it "
+                    f"into {len(steps)} keyframes; this is keyframe {k + 1}: "
+                    f"{step.general[0].lower()}{step.general[1:]}")
+        return f"{analysis}\n\n{spec.to_text(body_parts=body_parts)}\n"
+
+    def _spec(self, step: Step, pose: Pose, pelvis_now: np.ndarray | None, body_parts: bool,
+              k: int) -> KeyframeSpec:
+        pos = self.builder.km.joint_positions_agent(pose)
+        target_pelvis = pos[0]
+        now = pelvis_now if pelvis_now is not None else target_pelvis
+        d = target_pelvis - now
+        movement = (PelvisMovement(up=round(float(d[1]), 3), forward=round(float(d[2]), 3),
+                                   left=round(float(d[0]), 3))
+                    if np.abs(d).max() > 0.005 else None)
+        yaw = step.posture.yaw
+        rotation = PelvisRotation(abs(yaw), "left" if yaw > 0 else "right") if abs(yaw) > 0.5 \
+            else None
+        general = step.general
+        parts: dict[str, str] = {}
+        if body_parts:
+            a = step.posture.get
+            for part in DESCRIBED_PARTS:
+                parts[part] = self._describe(part, a) + " Target joint positions: " + ", ".join(
+                    f"{j} at {format_vector(pos[SKELETON.index[j]])}" for j in PART_TARGETS[part]
+                ) + "."
+        else:
+            general += " Target joint positions: " + ", ".join(
+                f"{j} at {format_vector(pos[SKELETON.index[j]])}"
+                for part in DESCRIBED_PARTS for j in PART_TARGETS[part]) + "."
+        return KeyframeSpec(general=general, interval_s=step.interval_s, parts=parts,
+                            pelvis_rotation=rotation, pelvis_movement=movement)
+
+    @staticmethod
+    def _describe(part: str, a) -> str:
+        bits: list[str | None]
+        if part.endswith("_leg"):
+            s = part[0]
+            bits = [_words(a(f"hip_{s}"), "the thigh swings forward", "the thigh swings back"),
+                    _words(a(f"hip_out_{s}"), "the leg spreads outward", "the leg moves inward"),
+                    _words(a(f"knee_{s}"), "the knee bends", "the knee straightens"),
+                    _words(a(f"ankle_{s}"), "the toes point up", "the toes point down")]
+        elif part.endswith("_arm"):
+            s = part[0]
+            bits = [_words(a(f"sh_{s}"), "the arm swings forward and up", "the arm swings back"),
+                    _words(a(f"sh_out_{s}"), "the arm rises sideways", "the arm moves inward"),
+                    _words(a(f"elb_{s}"), "the elbow bends", "the elbow straightens")]
+        elif part == "torso":
+            bits = [_words(a("spine"), "the torso leans forward", "the torso leans back"),
+                    _words(a("spine_side"), "the torso leans to its left",
+                           "the torso leans to its right"),
+                    _words(a("spine_twist"), "the torso turns to its left",
+                           "the torso turns to its right")]
+        else:
+            bits = [_words(a("neck"), "the head bends down", "the head tilts up"),
+                    _words(a("neck_turn"), "the head turns to its left",
+                           "the head turns to its right"),
+                    _words(a("neck_side"), "the head tilts to its left",
+                           "the head tilts to its right")]
+        words = [b for b in bits if b]
+        label = PART_LABELS[part]
+        if not words:
+            return f"The {label} is in a relaxed neutral position."
+        text = ", ".join(words)
+        return f"For the {label}, {text}."
+
+    # --- animator ----------------------------------------------------------------------------
+    def _animator(self, messages: Sequence[Message]) -> str:
+        first = messages[0].text
+        m = _PART.search(first)
+        label = m.group(1) if m else ""
+        part = next((p for p, lab in PART_LABELS.items() if lab == label), None)
+        if part is None:
+            raise LLMResponseError(f"the builtin planner cannot tell the body part of this "
+                                   f"animator prompt ({label!r})")
+        current = parse_joint_coordinates(messages[-1].text) or parse_joint_coordinates(first)
+        issued = []
+        for x in messages:
+            if x.role != "assistant" or "[start of command]" not in x.text:
+                continue
+            body = x.text.split("[start of command]", 1)[1].split("[end of command]", 1)[0]
+            try:
+                issued.append(parse_command(body.strip(), part))
+            except CommandError:
+                pass
+        if part == "pelvis":
+            command = self._pelvis(first, parse_joint_coordinates(first), current, issued)
+        else:
+            command = self._limb(part, first, current, issued)
+        if command is None:
+            return f"The {label} fits the description now.\n\nDone"
+        text = format_command(command, part)
+        return (f"I compare the current coordinates of the {label} with the targets and move "
+                f"toward them.\n\n[start of command]\n{text}\n[end of command]")
+
+    @staticmethod
+    def _targets(text: str) -> dict[str, np.ndarray]:
+        out = {}
+        for m in _TARGET.finditer(text):
+            if m.group(1) in SKELETON.index:
+                out[m.group(1)] = np.array([float(v) for v in m.group(2).split(",")])
+        return out
+
+    def _pelvis(self, first: str, start: dict[str, np.ndarray], current: dict[str, np.ndarray],
+                issued: list) -> PelvisWithSupport | PelvisWithoutSupport | None:
+        partial = _PARTIAL.search(first)
+        general = _GENERAL.search(first)
+        text = partial.group(1) if partial else ""
+        spec_text = "[Start of description]\nGeneral next-keyframe description: x\n"
+        for line in text.split(". "):
+            if "rotates" in line:
+                spec_text += f"Pelvis next-keyframe rotation: {line}.\n"
+            elif "moves" in line:
+                spec_text += f"Pelvis next-keyframe movement: {line}.\n"
+        from freemotion.agents.spec import parse_designer_output
+
+        spec = parse_designer_output(spec_text + "The time interval between the current state "
+                                     "and the predicted next keyframe is 1 seconds.")
+        move = np.array(spec.pelvis_movement.vector_agent() if spec.pelvis_movement
+                        else (0.0, 0.0, 0.0))
+        yaw = spec.pelvis_rotation.yaw_left_deg() if spec.pelvis_rotation else 0.0
+        pm = _PITCH.search(general.group(1) if general else "")
+        pitch = (float(pm.group(1)) * (1 if pm.group(2).lower() == "forward" else -1)
+                 if pm else 0.0)
+        target = start["pelvis"] + move
+        error = target - current["pelvis"]
+        rotated = bool(issued)
+        if np.linalg.norm(error) <= TOLERANCE_M and (rotated or (yaw == 0 and pitch == 0)):
+            return None
+        if len(issued) >= 2:
+            return None
+        rotation = (0.0, 0.0, 0.0) if rotated else (round(pitch, 1), round(yaw, 1), 0.0)
+        movement = tuple(round(float(v), 3) for v in error)
+        support = tuple(f"{s}_ankle" for s in ("left", "right")
+                        if current[f"{s}_ankle"][1] < PLANTED_ANKLE_M)
+        if support and abs(pitch) < 20:
+            return PelvisWithSupport(rotation, movement, support)
+        return PelvisWithoutSupport(rotation, movement)
+
+    def _limb(self, part: str, first: str, current: dict[str, np.ndarray], issued: list):
+        partial = _PARTIAL.search(first)
+        general = _GENERAL.search(first)
+        targets = self._targets(partial.group(1) if partial else "")
+        if not targets and general:
+            targets = self._targets(general.group(1))
+        chain = [j for j in PART_TARGETS[part] if j in targets]
+        tried = [c.joint for c in issued if isinstance(c, JointMovement)]
+        rolled = any(isinstance(c, JointRoll) for c in issued)
+        for i, joint in enumerate(chain):
+            error = targets[joint] - current[joint]
+            if np.linalg.norm(error) <= TOLERANCE_M:
+                continue
+            if i == 1 and tried.count(joint) >= 1 and not rolled and part != "torso":
+                roll = self._twist(chain[0], joint, current, targets[joint])
+                if roll is not None:
+                    return roll
+            if tried.count(joint) < TRIES_PER_JOINT:
+                return JointMovement(joint, tuple(round(float(v), 3) for v in error))
+        effectors = part_commands(part)[1].choices if part.endswith(("_leg", "_arm")) else ()
+        used_effector = any(isinstance(c, EndEffectorMovement) for c in issued)
+        for effector in effectors:
+            if effector in targets and not used_effector:
+                error = targets[effector] - current[effector]
+                if np.linalg.norm(error) > TOLERANCE_M:
+                    return EndEffectorMovement(effector, tuple(round(float(v), 3) for v in error))
+        return None
+
+
+    @staticmethod
+    def _twist(mid: str, joint: str, current: dict[str, np.ndarray],
+               target: np.ndarray) -> JointRoll | None:
+        """Roll the limb root (hip/shoulder) about its bone so that ``joint`` (ankle/wrist)
+        turns toward ``target`` around the upper bone."""
+        root = SKELETON.joint(mid).parent
+        if root is None or root not in current:
+            return None
+        axis = current[mid] - current[root]
+        axis = axis / np.linalg.norm(axis)
+        v1 = current[joint] - current[mid]
+        v2 = target - current[mid]
+        v1, v2 = v1 - (v1 @ axis) * axis, v2 - (v2 @ axis) * axis
+        if min(np.linalg.norm(v1), np.linalg.norm(v2)) < 0.03:
+            return None
+        deg = float(np.degrees(np.arctan2(axis @ np.cross(v1, v2), v1 @ v2)))
+        return JointRoll(root, round(deg, 1)) if abs(deg) > 3 else None
+
+
+def builtin_factory(argument: str | None, config: object) -> BuiltinPlanner:
+    """The ``register_backend`` factory (the spec's argument is ignored)."""
+    return BuiltinPlanner()

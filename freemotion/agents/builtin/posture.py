@@ -1,0 +1,149 @@
+"""Target poses of the builtin planner, built from a few anatomical angles.
+
+A :class:`Posture` is a dict of angles in degrees with readable names (``hip_l`` = left thigh
+forward, ``knee_r`` = right knee bend …, see :data:`PARAMS`) plus how the body is placed:
+``anchor`` keeps one foot's ankle where it was in the previous keyframe (no sliding),
+``advance``/``side`` move the pelvis (m, along the heading / to its left) when no foot is
+anchored, ``lift`` raises the lowest point of the body above the ground (m, airborne), ``yaw``
+turns the body to the left (deg) and ``pitch`` tilts it forward (deg, negative = backward).
+
+Angles are applied as rotations about the axes of the body's heading frame, proximal joints
+first, then converted to the joint's hinge angles and clamped to its range (so every target is
+a pose the commands can reach). Feet are set level (pitched by ``ankle_*``, toes up positive)
+unless ``feet_follow`` is set.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from freemotion.body.frames import agent_to_mj, quat_xyzw_to_wxyz, rotmat_agent_to_mj
+from freemotion.body.kinematics import KinematicModel
+from freemotion.body.pose import HINGE_HI, HINGE_LO, Pose
+from freemotion.body.skeleton import SKELETON
+
+#: Posture angles (degrees) and what positive values mean.
+PARAMS: dict[str, str] = {
+    "spine": "torso leans forward", "spine_side": "torso leans to its left",
+    "spine_twist": "torso turns to its left", "chest": "upper torso leans forward",
+    "neck": "head bends down", "neck_turn": "head turns to its left",
+    "neck_side": "head tilts to its left",
+    "hip_l": "left thigh swings forward", "hip_r": "right thigh swings forward",
+    "hip_out_l": "left leg spreads outward", "hip_out_r": "right leg spreads outward",
+    "knee_l": "left knee bends", "knee_r": "right knee bends",
+    "ankle_l": "left toes point up", "ankle_r": "right toes point up",
+    "sh_l": "left arm swings forward and up", "sh_r": "right arm swings forward and up",
+    "sh_out_l": "left arm rises sideways", "sh_out_r": "right arm rises sideways",
+    "elb_l": "left elbow bends", "elb_r": "right elbow bends",
+}
+
+
+@dataclass(frozen=True)
+class Posture:
+    """Angles (see :data:`PARAMS`) and placement of one planned keyframe."""
+
+    angles: dict[str, float] = field(default_factory=dict)
+    anchor: str | None = "left"  # "left" / "right" ankle stays put; None: move by advance/side
+    advance: float = 0.0
+    side: float = 0.0
+    lift: float = 0.0
+    yaw: float = 0.0
+    pitch: float = 0.0
+    feet_follow: bool = False
+
+    def get(self, name: str) -> float:
+        return float(self.angles.get(name, 0.0))
+
+
+def _axis_rot(axis_agent: np.ndarray, deg: float) -> np.ndarray:
+    """World rotation (MuJoCo frame) by ``deg`` about an agent-frame axis."""
+    return Rotation.from_rotvec(np.radians(deg) * agent_to_mj(axis_agent)).as_matrix()
+
+
+class PostureBuilder:
+    """Turns postures into poses (one :class:`KinematicModel` reused)."""
+
+    def __init__(self, km: KinematicModel | None = None):
+        self.km = km or KinematicModel()
+
+    def _set_world(self, pose: Pose, joint: str, world: np.ndarray) -> None:
+        rots = self.km.body_rotations(pose)
+        parent = SKELETON.index[SKELETON.joint(joint).parent]  # type: ignore[index]
+        local = rots[parent].T @ world
+        row = SKELETON.index[joint] - 1
+        order = SKELETON.joint(joint).hinge_order
+        angles = Rotation.from_matrix(local).as_euler(order.upper())
+        pose.angles[row] = np.clip(angles, HINGE_LO[row], HINGE_HI[row])
+
+    def _rotate(self, pose: Pose, joint: str, axis_agent: np.ndarray, deg: float) -> None:
+        if abs(deg) < 1e-9:
+            return
+        world = self.km.body_rotations(pose)[SKELETON.index[joint]]
+        self._set_world(pose, joint, _axis_rot(axis_agent, deg) @ world)
+
+    def build(self, posture: Posture, prev: Pose, heading_deg: float) -> Pose:
+        """The pose of ``posture`` following ``prev`` (whose heading is ``heading_deg``, deg
+        to the left of +Z); the new heading is ``heading_deg + posture.yaw``."""
+        a = posture.get
+        heading = heading_deg + posture.yaw
+        yaw_r = Rotation.from_rotvec(np.radians(heading) * np.array([0.0, 1.0, 0.0]))
+        lateral = yaw_r.apply([1.0, 0.0, 0.0])  # the body's left
+        forward = yaw_r.apply([0.0, 0.0, 1.0])
+        up = np.array([0.0, 1.0, 0.0])
+        pose = Pose.standing()
+        root_agent = (Rotation.from_rotvec(np.radians(posture.pitch) * lateral) * yaw_r)
+        root_mj = rotmat_agent_to_mj(root_agent.as_matrix())
+        pose.root_quat = quat_xyzw_to_wxyz(Rotation.from_matrix(root_mj).as_quat())
+        if posture.pitch:
+            pitch_r = Rotation.from_rotvec(np.radians(posture.pitch) * lateral)
+            lateral, forward, up = (pitch_r.apply(v) for v in (lateral, forward, up))
+        self._rotate(pose, "spine", up, a("spine_twist"))
+        self._rotate(pose, "spine", forward, -a("spine_side"))
+        self._rotate(pose, "spine", lateral, a("spine"))
+        self._rotate(pose, "chest", lateral, a("chest"))
+        self._rotate(pose, "neck", up, a("neck_turn"))
+        self._rotate(pose, "neck", forward, -a("neck_side"))
+        self._rotate(pose, "neck", lateral, a("neck"))
+        for s, sign in (("l", 1.0), ("r", -1.0)):
+            side = "left" if s == "l" else "right"
+            self._rotate(pose, f"{side}_hip", forward, sign * a(f"hip_out_{s}"))
+            self._rotate(pose, f"{side}_hip", lateral, -a(f"hip_{s}"))
+            self._rotate(pose, f"{side}_knee", lateral, a(f"knee_{s}"))
+            if not posture.feet_follow:
+                level = rotmat_agent_to_mj(yaw_r.as_matrix())
+                self._set_world(pose, f"{side}_ankle", _axis_rot(lateral, -a(f"ankle_{s}")) @ level)
+            self._rotate(pose, f"{side}_shoulder", forward, sign * a(f"sh_out_{s}"))
+            self._rotate(pose, f"{side}_shoulder", lateral, -a(f"sh_{s}"))
+            self._bend_elbow(pose, side, a(f"elb_{s}"), forward, up)
+        self._place(pose, posture, prev, forward, lateral)
+        return pose
+
+    def _bend_elbow(self, pose: Pose, side: str, deg: float, forward: np.ndarray,
+                    up: np.ndarray) -> None:
+        if abs(deg) < 1e-9:
+            return
+        pos = self.km.joint_positions_agent(pose)
+        upper = pos[SKELETON.index[f"{side}_elbow"]] - pos[SKELETON.index[f"{side}_shoulder"]]
+        upper /= np.linalg.norm(upper)
+        toward = forward if abs(float(upper @ forward)) < 0.7 else up
+        axis = np.cross(upper, toward)
+        axis /= np.linalg.norm(axis)
+        self._rotate(pose, f"{side}_elbow", axis, deg)
+
+    def _place(self, pose: Pose, posture: Posture, prev: Pose, forward: np.ndarray,
+               lateral: np.ndarray) -> None:
+        km = self.km
+        if posture.anchor is not None:
+            j = SKELETON.index[f"{posture.anchor}_ankle"]
+            want = km.joint_positions(prev)[j]
+            have = km.joint_positions(pose)[j]
+            pose.root_pos[:2] += (want - have)[:2]
+        else:
+            flat_fwd = agent_to_mj(forward)
+            flat_left = agent_to_mj(lateral)
+            pose.root_pos[:2] = (prev.root_pos[:2] + posture.advance * flat_fwd[:2]
+                                 + posture.side * flat_left[:2])
+        pose.root_pos[2] -= km.lowest_point(pose) - posture.lift

@@ -1,0 +1,101 @@
+"""The keyframe designer: instruction + current posture, picture and coordinates → next
+keyframe description ``r_{i+1}`` and interval ``t_i``, or "Done" (paper, "Keyframe Designer").
+
+One conversation for the whole run: the first user turn is the paper's designer prompt, each
+later turn shows the posture the animator reached (its general description ``D_i``, the new
+picture and coordinates). A malformed answer is answered with the parser's message once; a
+second malformed answer ends the run with :class:`AgentError`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+from freemotion.agents.caller import ModelCaller
+from freemotion.agents.prompts import PromptTemplate
+from freemotion.agents.spec import (
+    DesignDone,
+    DesignerOutputError,
+    KeyframeSpec,
+    parse_designer_output,
+)
+from freemotion.llm import Message
+
+#: ``D_0`` of the paper.
+INITIAL_DESCRIPTION = "The humanoid is standing on the ground."
+#: Retries after a malformed designer answer.
+DESIGNER_RETRIES = 1
+
+
+class AgentError(RuntimeError):
+    """An agent could not produce a usable answer (after its retries)."""
+
+
+@dataclass
+class Turn:
+    """One stored conversation turn: role, text and the stored paths of its images."""
+
+    role: str
+    text: str
+    images: list[str] = field(default_factory=list)
+
+    def to_dict(self) -> dict:
+        return {"role": self.role, "text": self.text, "images": list(self.images)}
+
+
+def _sentence(text: str) -> str:
+    text = text.strip()
+    return text if text.endswith((".", "!", "?")) else text + "."
+
+
+class KeyframeDesigner:
+    """Builds the designer's turns and parses its answers.
+
+    ``body_parts=False`` is the paper's ablation without body-part descriptions.
+    ``task``: extra requirement text for the prompt (e.g. a human-scene contact pair).
+    """
+
+    def __init__(self, template: PromptTemplate, instruction: str, *, max_keyframes: int,
+                 body_parts: bool = True, task: str | None = None):
+        self.template = template
+        self.instruction = instruction.strip().rstrip(".")
+        self.max_keyframes = max_keyframes
+        self.body_parts = body_parts
+        self.task = task
+        self.turns: list[Turn] = []
+
+    def first_prompt(self, coordinates: str, posture: str = INITIAL_DESCRIPTION) -> str:
+        t = self.template
+        suffix = "parts" if self.body_parts else "general_only"
+        return t.render(
+            "first", template_bullets=t.render(f"bullets_{suffix}"),
+            description_rules=t.render(f"rules_{suffix}"), max_keyframes=self.max_keyframes,
+            task_text=t.render("task", task=self.task) if self.task else "",
+            instruction=self.instruction, posture=_sentence(posture), coordinates=coordinates)
+
+    def next_prompt(self, index: int, posture: str, coordinates: str) -> str:
+        return self.template.render("next", index=index, posture=_sentence(posture),
+                                    coordinates=coordinates)
+
+    def design(self, caller: ModelCaller, keyframe: int, user_text: str, image_file: str,
+               image_loader: Callable[[str], bytes]) -> KeyframeSpec | DesignDone:
+        """Ask for keyframe ``keyframe`` (1-based); ``user_text`` is the new user turn."""
+        self.turns.append(Turn("user", user_text, [image_file]))
+        for attempt in range(DESIGNER_RETRIES + 1):
+            messages = [Message(t.role, t.text, tuple(image_loader(p) for p in t.images))
+                        for t in self.turns]
+            answer = caller.ask(messages, self.turns[-1].images, agent="designer",
+                                keyframe=keyframe, turn=attempt)
+            self.turns.append(Turn("assistant", answer.text))
+            try:
+                return parse_designer_output(answer.text, body_parts=self.body_parts)
+            except DesignerOutputError as e:
+                caller.note("designer_error", keyframe=keyframe, turn=attempt, error=str(e))
+                caller.stats.errors.append(f"designer keyframe {keyframe}: {e}")
+                if attempt == DESIGNER_RETRIES:
+                    raise AgentError(f"the designer's answer for keyframe {keyframe} could not "
+                                     f"be used after {DESIGNER_RETRIES} retry: {e}") from None
+                caller.stats.designer_retries += 1
+                self.turns.append(Turn("user", self.template.render("retry", error=str(e))))
+        raise AssertionError("unreachable")

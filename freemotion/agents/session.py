@@ -1,0 +1,439 @@
+"""The keyframe stage of FreeMotion: designer and animator in turn until "Done" or the limit.
+
+:func:`generate_keyframes` is what the end-to-end pipeline calls. It writes every output file
+(see :mod:`freemotion.agents.store`) and saves a checkpoint after each finished step (the
+designer's answer for a keyframe, each body part, each keyframe), so ``resume=True`` continues
+an interrupted run without asking the model again for anything finished: poses, the designer's
+conversation and the counters come back from ``state.json``, and answers given after the last
+checkpoint are taken from the transcript for identical requests.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field, fields
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from freemotion.agents.animator import DEFAULT_COMMANDS_PER_PART, SubAnimator
+from freemotion.agents.caller import ModelCaller, RunStats
+from freemotion.agents.coordinates import format_joint_coordinates
+from freemotion.agents.designer import INITIAL_DESCRIPTION, AgentError, KeyframeDesigner, Turn
+from freemotion.agents.prompts import ANIMATOR_PROMPT, DESIGNER_PROMPT, copy_prompts, load_prompt
+from freemotion.agents.spec import DesignDone, KeyframeSpec
+from freemotion.agents import store as files
+from freemotion.agents.store import RunStore
+from freemotion.body.kinematics import KinematicModel
+from freemotion.body.mjcf import ModelParts
+from freemotion.body.pose import Pose
+from freemotion.body.skeleton import BODY_PART_ORDER
+from freemotion.commands import Poser
+from freemotion.llm import ChatModel, GenerationParams, create_model, resolve_config
+
+#: The paper's upper limit on designed keyframes is not given; 16 covers two walk cycles.
+DEFAULT_MAX_KEYFRAMES = 16
+DEFAULT_IMAGE_SIZE = 512
+ABLATIONS = ("no-body-part-descriptions", "no-visual-feedback")
+KEYFRAMES_FORMAT = "freemotion.keyframes/1"
+STATE_FORMAT = "freemotion.keyframe_state/1"
+
+
+class SessionError(ValueError):
+    """Bad settings, or a run folder that cannot be resumed."""
+
+
+@dataclass(frozen=True)
+class KeyframeSettings:
+    """Everything that decides a run's requests (recorded in ``run.json``)."""
+
+    instruction: str
+    max_keyframes: int = DEFAULT_MAX_KEYFRAMES
+    commands_per_part: int = DEFAULT_COMMANDS_PER_PART
+    seed: int | None = 0
+    temperature: float | None = None
+    max_tokens: int = 4096
+    ablation: str | None = None
+    task: str | None = None
+    image_size: int = DEFAULT_IMAGE_SIZE
+    designer_prompt: str = DESIGNER_PROMPT
+    animator_prompt: str = ANIMATOR_PROMPT
+
+    def __post_init__(self) -> None:
+        if not self.instruction or not self.instruction.strip():
+            raise SessionError("the instruction is empty; say what the humanoid should do")
+        if self.max_keyframes < 1:
+            raise SessionError(f"max_keyframes must be at least 1; got {self.max_keyframes}")
+        if self.commands_per_part < 1:
+            raise SessionError(f"commands_per_part must be at least 1; got "
+                               f"{self.commands_per_part}")
+        if self.ablation is not None and self.ablation not in ABLATIONS:
+            raise SessionError(f"unknown ablation {self.ablation!r}; allowed: "
+                               f"{', '.join(ABLATIONS)}")
+        if not 16 <= self.image_size <= 2048:
+            raise SessionError(f"image_size must be 16..2048 pixels; got {self.image_size}")
+
+    @property
+    def body_parts(self) -> bool:
+        return self.ablation != "no-body-part-descriptions"
+
+    @property
+    def visual_feedback(self) -> bool:
+        return self.ablation != "no-visual-feedback"
+
+    def params(self) -> GenerationParams:
+        return GenerationParams(temperature=self.temperature, seed=self.seed,
+                                max_tokens=self.max_tokens)
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> "KeyframeSettings":
+        names = {f.name for f in fields(cls)}
+        return cls(**{k: v for k, v in d.items() if k in names})
+
+
+@dataclass
+class KeyframeRecord:
+    """One keyframe: ``index`` (0 = the initial standing pose), the spec that led to it (None
+    for keyframe 0), its pose, the interval from the previous keyframe and the time (s)."""
+
+    index: int
+    pose: Pose
+    interval_s: float
+    time_s: float
+    description: str
+    spec: KeyframeSpec | None = None
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"index": self.index, "time_s": self.time_s, "interval_s": self.interval_s,
+                "description": self.description,
+                "spec": self.spec.to_dict() if self.spec else None,
+                "pose": self.pose.to_dict(), "pose_exact": _exact(self.pose)}
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> "KeyframeRecord":
+        pose = _from_exact(d["pose_exact"]) if "pose_exact" in d else Pose.from_dict(d["pose"])
+        return cls(int(d["index"]), pose, float(d["interval_s"]), float(d["time_s"]),
+                   d.get("description", ""),
+                   KeyframeSpec.from_dict(d["spec"]) if d.get("spec") else None)
+
+
+@dataclass
+class KeyframeRun:
+    """The result of the keyframe stage (also readable back with :meth:`load`)."""
+
+    directory: Path
+    settings: KeyframeSettings
+    model: str
+    keyframes: list[KeyframeRecord]
+    stop_reason: str
+    report: dict[str, Any] = field(default_factory=dict)
+    notice: str | None = None
+
+    @property
+    def poses(self) -> list[Pose]:
+        return [k.pose for k in self.keyframes]
+
+    @property
+    def times_s(self) -> np.ndarray:
+        return np.array([k.time_s for k in self.keyframes])
+
+    @classmethod
+    def load(cls, directory: Path | str) -> "KeyframeRun":
+        store = RunStore(directory)
+        if not store.exists(files.KEYFRAMES):
+            raise SessionError(f"{directory} holds no {files.KEYFRAMES}")
+        data = store.read(files.KEYFRAMES)
+        report = store.read(files.REPORT) if store.exists(files.REPORT) else {}
+        return cls(Path(directory), KeyframeSettings.from_dict(data["settings"]), data["model"],
+                   [KeyframeRecord.from_dict(k) for k in data["keyframes"]],
+                   data.get("stop_reason", ""), report)
+
+
+def _exact(pose: Pose) -> dict[str, list]:
+    """The pose's raw numbers (radians, exact float round trip) for checkpoints."""
+    return {"root_pos": pose.root_pos.tolist(), "root_quat": pose.root_quat.tolist(),
+            "angles_rad": pose.angles.tolist()}
+
+
+def _from_exact(d: dict[str, list]) -> Pose:
+    pose = Pose(np.array(d["root_pos"]), np.array([1.0, 0.0, 0.0, 0.0]), np.array(d["angles_rad"]))
+    pose.root_quat = np.array(d["root_quat"], dtype=float)  # keep the stored bits
+    return pose
+
+
+class _Observer:
+    """Coordinates and pictures of the current pose, rendered once per (pose, camera)."""
+
+    def __init__(self, poser: Poser, store: RunStore, size: int, parts: ModelParts | None):
+        from freemotion.render.camera import CameraState, orbit
+        from freemotion.render.renderer import Renderer
+
+        self.poser = poser
+        self.store = store
+        self.renderer = Renderer(size, size, parts=parts)
+        self._orbit = lambda yaw: orbit(CameraState(), yaw)
+        self._last: tuple[bytes, bytes] | None = None
+        self.render_s = 0.0
+        self.keyframe = 0
+
+    def coordinates(self) -> str:
+        return format_joint_coordinates(self.poser.joint_positions_agent())
+
+    def picture(self) -> bytes:
+        pose = self.poser.pose
+        key = (pose.root_pos.tobytes() + pose.root_quat.tobytes() + pose.angles.tobytes()
+               + np.float64(self.poser.camera_yaw_deg).tobytes())
+        if self._last is not None and self._last[0] == key:
+            return self._last[1]
+        start = time.perf_counter()
+        png = self.renderer.render_png(pose, self._orbit(self.poser.camera_yaw_deg))
+        self.render_s += time.perf_counter() - start
+        self._last = (key, png)
+        return png
+
+    def __call__(self, part: str, turn: int) -> tuple[str, bytes, str]:
+        png = self.picture()
+        path = self.store.save_image(f"kf{self.keyframe:02d}_{part}_{max(turn, 0):02d}", png)
+        return self.coordinates(), png, path
+
+    def close(self) -> None:
+        self.renderer.close()
+
+
+def _resolve_model(llm: ChatModel | str | None, no_cache: bool) -> tuple[ChatModel, str | None]:
+    import freemotion.agents.builtin  # noqa: F401  (registers the builtin backend)
+
+    if isinstance(llm, ChatModel):
+        return llm, None
+    config, source = resolve_config(llm, cli_no_cache=no_cache)
+    notice = None
+    if source == "default":
+        notice = ("No model configured (--llm, $FREEMOTION_LLM or the config file): using the "
+                  "offline builtin planner, a procedural baseline for a fixed catalogue of "
+                  "motions.")
+    return create_model(config.spec, config=config), notice
+
+
+def _replayed_settings(model: ChatModel) -> dict[str, Any]:
+    """The settings of the run a ``replay:DIR`` model answers from (to ask the same requests)."""
+    name = getattr(model, "name", "")
+    if not name.startswith("replay:"):
+        return {}
+    run = Path(name.split(":", 1)[1]).expanduser()
+    run = run.parent if run.suffix == ".jsonl" else run
+    path = run / files.RUN
+    if not path.exists():
+        return {}
+    return json.loads(path.read_text(encoding="utf-8")).get("settings", {})
+
+
+def generate_keyframes(text: str, *, llm: ChatModel | str | None = None, out_dir: Path | str,
+                       max_keyframes: int | None = None, commands_per_part: int | None = None,
+                       seed: int | None = None, temperature: float | None = None,
+                       ablation: str | None = None, task: str | None = None,
+                       image_size: int | None = None, resume: bool = False,
+                       no_cache: bool = False, scene: ModelParts | None = None,
+                       progress: Callable[[str], None] | None = None) -> KeyframeRun:
+    """Design and animate the keyframes of ``text``; write them to ``out_dir``.
+
+    Args:
+        text: the instruction ("a person walks forward").
+        llm: a chat model, a model spec (``openai:gpt-4o``, ``replay:DIR`` …) or None (the
+            configured one, else the builtin planner with a notice in ``run.notice``).
+        out_dir: the run folder (created).
+        max_keyframes: most keyframes to design (default 16).
+        commands_per_part: most commands per body part and keyframe (default 5).
+        seed, temperature: sampling (recorded; default seed 0, the provider's temperature).
+        ablation: ``"no-body-part-descriptions"`` or ``"no-visual-feedback"``.
+        task: extra requirement for the designer (e.g. a human-scene contact pair).
+        image_size: side of the pictures in pixels (default 512).
+        resume: continue the interrupted run in ``out_dir`` (its settings are used).
+        no_cache: neither read nor write the answer cache.
+        scene: scene objects to render around the humanoid.
+        progress: called with a short line at each step.
+
+    Unset settings of a ``replay:DIR`` run default to the replayed run's, so it asks the very
+    same requests. Raises :class:`SessionError`, :class:`AgentError` or an ``LLMError``; the
+    state saved until then allows ``resume=True``.
+    """
+    model, notice = _resolve_model(llm, no_cache)
+    store = RunStore(out_dir)
+    say = progress or (lambda line: None)
+    state: dict[str, Any] | None = None
+    if resume:
+        if not store.exists(files.STATE):
+            raise SessionError(f"{out_dir} has no {files.STATE} to resume from")
+        state = store.read(files.STATE)
+        settings = KeyframeSettings.from_dict(state["settings"])
+    else:
+        if store.exists(files.STATE):
+            raise SessionError(f"{out_dir} already holds a run; resume it (--resume) or choose "
+                               "another folder")
+        given = {"max_keyframes": max_keyframes, "commands_per_part": commands_per_part,
+                 "seed": seed, "temperature": temperature, "ablation": ablation, "task": task,
+                 "image_size": image_size}
+        inherited = _replayed_settings(model)
+        values = {k: v for k, v in inherited.items() if k != "instruction"}
+        values.update({k: v for k, v in given.items() if v is not None})
+        settings = KeyframeSettings.from_dict({**values, "instruction": text})
+    return _Session(settings, model, store, state, scene, say, notice).run()
+
+
+def generate_samples(text: str, samples: int, *, out_dir: Path | str, seed: int | None = None,
+                     **kwargs: Any) -> list[KeyframeRun]:
+    """``samples`` independent runs of one instruction (paper, "Motion Diversity") in
+    ``out_dir/sample_00`` …, with seeds ``seed``, ``seed + 1`` …"""
+    if samples < 1:
+        raise SessionError(f"samples must be at least 1; got {samples}")
+    base = 0 if seed is None else seed
+    return [generate_keyframes(text, out_dir=Path(out_dir) / f"sample_{i:02d}", seed=base + i,
+                               **kwargs) for i in range(samples)]
+
+
+class _Session:
+    def __init__(self, settings: KeyframeSettings, model: ChatModel, store: RunStore,
+                 state: dict[str, Any] | None, scene: ModelParts | None,
+                 say: Callable[[str], None], notice: str | None):
+        self.settings = settings
+        self.model = model
+        self.store = store
+        self.say = say
+        self.notice = notice
+        self.km = KinematicModel()
+        pool: list[dict[str, Any]] = []
+        if state is not None:
+            pool = store.truncate_transcript(int(state["transcript_lines"]))
+            self.stats = RunStats.from_dict(state["stats"])
+            self.keyframes = [KeyframeRecord.from_dict(k) for k in state["keyframes"]]
+            self.current = state.get("current")
+            self.designer_turns = [Turn(**t) for t in state["designer_turns"]]
+            self.elapsed = float(state.get("wall_time_s", 0.0))
+            self.render_s = float(state.get("render_s", 0.0))
+            self.stop_reason = state.get("stop_reason")
+        else:
+            self.stats = RunStats()
+            self.keyframes = [KeyframeRecord(0, Pose.standing(), 0.0, 0.0, INITIAL_DESCRIPTION)]
+            self.current = None
+            self.designer_turns = []
+            self.elapsed = 0.0
+            self.render_s = 0.0
+            self.stop_reason = None
+            store.write(files.RUN, {"settings": settings.to_dict(), "model": model.name})
+            copy_prompts([settings.designer_prompt, settings.animator_prompt],
+                         store.dir / files.PROMPTS)
+        self.caller = ModelCaller(model, settings.params(), store, self.stats, pool)
+        self.scene = scene
+        self._t0 = time.perf_counter()
+
+    # --- checkpoints ---------------------------------------------------------------------
+    def _wall(self) -> float:
+        return self.elapsed + time.perf_counter() - self._t0
+
+    def _save(self, observer: _Observer | None = None) -> None:
+        render_s = self.render_s + (observer.render_s if observer else 0.0)
+        self.store.write(files.STATE, {
+            "format": STATE_FORMAT, "settings": self.settings.to_dict(), "model": self.model.name,
+            "keyframes": [k.to_dict() for k in self.keyframes], "current": self.current,
+            "designer_turns": [t.to_dict() for t in self.designer_turns],
+            "stats": self.stats.to_dict(), "transcript_lines": self.store.transcript_lines,
+            "wall_time_s": self._wall(), "render_s": render_s, "stop_reason": self.stop_reason})
+        self._write_keyframes()
+        self._write_report(render_s)
+
+    def _write_keyframes(self) -> None:
+        self.store.write(files.KEYFRAMES, {
+            "format": KEYFRAMES_FORMAT, "instruction": self.settings.instruction,
+            "model": self.model.name, "settings": self.settings.to_dict(),
+            "stop_reason": self.stop_reason or "running",
+            "keyframes": [k.to_dict() for k in self.keyframes]})
+
+    def _write_report(self, render_s: float) -> dict[str, Any]:
+        s = self.stats
+        designed = len(self.keyframes) - 1
+        wall = self._wall()
+        outside = max(wall - s.model_wait_s, 0.0)
+        report = {
+            "format": "freemotion.keyframe_report/1", "instruction": self.settings.instruction,
+            "model": self.model.name, "keyframes": designed,
+            "stop_reason": self.stop_reason or "running", **s.to_dict(),
+            "calls_per_keyframe_mean": (s.model_calls / designed) if designed else None,
+            "commands_per_part_per_keyframe": {p: n / designed for p, n in
+                                               s.commands_per_part.items()} if designed else {},
+            "wall_time_s": wall, "render_s": render_s, "time_outside_model_s": outside,
+            "seconds_per_keyframe_outside_model": outside / designed if designed else None,
+        }
+        self.store.write(files.REPORT, report)
+        return report
+
+    # --- the loop --------------------------------------------------------------------------
+    def run(self) -> KeyframeRun:
+        s = self.settings
+        designer = KeyframeDesigner(load_prompt(s.designer_prompt), s.instruction,
+                                    max_keyframes=s.max_keyframes, body_parts=s.body_parts,
+                                    task=s.task)
+        designer.turns = self.designer_turns
+        animator_template = load_prompt(s.animator_prompt)
+        poser = Poser(self.keyframes[-1].pose, self.km)
+        observer = _Observer(poser, self.store, s.image_size, self.scene)
+        try:
+            while self.stop_reason is None:
+                k = len(self.keyframes)
+                if k > s.max_keyframes:
+                    self.stop_reason = "max_keyframes"
+                    break
+                observer.keyframe = k
+                if self.current is None:
+                    poser.pose = self.keyframes[-1].pose.copy()
+                    poser.camera_yaw_deg = 0.0
+                    self.say(f"keyframe {k}: designer")
+                    coords = observer.coordinates()
+                    png = observer.picture()
+                    path = self.store.save_image(f"kf{k:02d}_designer", png)
+                    prev = self.keyframes[-1]
+                    text = (designer.first_prompt(coords) if k == 1 else
+                            designer.next_prompt(k - 1, prev.description, coords))
+                    answer = designer.design(self.caller, k, text, path, self.store.load_image)
+                    if isinstance(answer, DesignDone):
+                        self.stop_reason = "done"
+                        self._save(observer)
+                        break
+                    self.current = {"index": k, "spec": answer.to_dict(), "parts_done": [],
+                                    "pose_exact": _exact(poser.pose)}
+                    self._save(observer)
+                spec = KeyframeSpec.from_dict(self.current["spec"])
+                poser.pose = _from_exact(self.current["pose_exact"])
+                for part in BODY_PART_ORDER:
+                    if part in self.current["parts_done"]:
+                        continue
+                    self.say(f"keyframe {k}: {part.replace('_', ' ')}")
+                    sub = SubAnimator(animator_template, part, spec,
+                                      max_commands=s.commands_per_part,
+                                      visual_feedback=s.visual_feedback, body_parts=s.body_parts)
+                    sub.run(self.caller, poser, k, observer)
+                    self.current["parts_done"].append(part)
+                    self.current["pose_exact"] = _exact(poser.pose)
+                    self._save(observer)
+                prev = self.keyframes[-1]
+                self.keyframes.append(KeyframeRecord(k, poser.pose.copy(), spec.interval_s,
+                                                     prev.time_s + spec.interval_s, spec.general,
+                                                     spec))
+                self.current = None
+                self._save(observer)
+        except BaseException as e:
+            if not isinstance(e, (KeyboardInterrupt, SystemExit)):
+                self.stats.errors.append(f"{type(e).__name__}: {e}")
+            raise
+        finally:
+            self.render_s += observer.render_s
+            observer.close()
+            self._write_report(self.render_s)
+        self._save()
+        report = self._write_report(self.render_s)
+        return KeyframeRun(self.store.dir, s, self.model.name, self.keyframes, self.stop_reason,
+                           report, self.notice)

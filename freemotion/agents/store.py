@@ -1,0 +1,143 @@
+"""The files of one keyframe run, written so that an interrupted run loses nothing finished.
+
+Layout of ``DIR``::
+
+    run.json          settings of the run (instruction, model spec, seed, limits, prompts)
+    state.json        checkpoint after every finished step (resume reads it)
+    keyframes.json    the keyframes so far (spec, pose, interval); final when the run ends
+    transcript.jsonl  every request and response (and command, error) as one JSON line each
+    report.json       counts and timings
+    images/*.png      every picture sent to a model, referenced by relative path
+    prompts/*.txt     the prompt templates used
+
+JSON files are written atomically (temporary file + ``os.replace``); transcript lines are
+flushed and fsynced one by one, and a torn last line (a kill mid-write) is dropped on reading.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import tempfile
+from pathlib import Path
+from typing import Any
+
+TRANSCRIPT = "transcript.jsonl"
+STATE = "state.json"
+KEYFRAMES = "keyframes.json"
+REPORT = "report.json"
+RUN = "run.json"
+IMAGES = "images"
+PROMPTS = "prompts"
+
+
+def write_json_atomic(path: Path, data: Any) -> None:
+    """Write ``data`` as JSON to ``path`` via a temporary file in the same folder."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as f:
+            json.dump(data, f, indent=1, ensure_ascii=False)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def write_bytes_atomic(path: Path, data: bytes) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def read_jsonl(path: Path) -> list[dict[str, Any]]:
+    """The records of a JSON-lines file; a torn (unparsable) **last** line is ignored."""
+    if not path.exists():
+        return []
+    lines = path.read_text(encoding="utf-8").splitlines()
+    out = []
+    for i, line in enumerate(lines):
+        if not line.strip():
+            continue
+        try:
+            out.append(json.loads(line))
+        except ValueError:
+            if i == len(lines) - 1:
+                break
+            raise
+    return out
+
+
+class RunStore:
+    """The output folder of one run (see the module docstring)."""
+
+    def __init__(self, directory: Path | str):
+        self.dir = Path(directory)
+        self.dir.mkdir(parents=True, exist_ok=True)
+        (self.dir / IMAGES).mkdir(exist_ok=True)
+        self._images: dict[str, str] = {}
+        self._lines = 0
+        if self.transcript_path.exists():
+            self._lines = len(read_jsonl(self.transcript_path))
+
+    @property
+    def transcript_path(self) -> Path:
+        return self.dir / TRANSCRIPT
+
+    @property
+    def transcript_lines(self) -> int:
+        """How many records the transcript holds."""
+        return self._lines
+
+    def append(self, record: dict[str, Any]) -> None:
+        """Append one record to the transcript (flushed and fsynced)."""
+        line = json.dumps(record, ensure_ascii=False, separators=(",", ":"))
+        with self.transcript_path.open("a", encoding="utf-8") as f:
+            f.write(line + "\n")
+            f.flush()
+            os.fsync(f.fileno())
+        self._lines += 1
+
+    def truncate_transcript(self, lines: int) -> list[dict[str, Any]]:
+        """Keep the first ``lines`` records; return the ones removed (the unfinished step)."""
+        records = read_jsonl(self.transcript_path)
+        kept, removed = records[:lines], records[lines:]
+        tmp = self.transcript_path.with_suffix(".jsonl.tmp")
+        tmp.write_text("".join(json.dumps(r, ensure_ascii=False, separators=(",", ":")) + "\n"
+                               for r in kept), encoding="utf-8")
+        os.replace(tmp, self.transcript_path)
+        self._lines = len(kept)
+        return removed
+
+    def save_image(self, name: str, png: bytes) -> str:
+        """Store a PNG as ``images/<name>.png`` (once per content); return its relative path."""
+        digest = hashlib.sha256(png).hexdigest()
+        if digest in self._images:
+            return self._images[digest]
+        rel = f"{IMAGES}/{name}.png"
+        write_bytes_atomic(self.dir / rel, png)
+        self._images[digest] = rel
+        return rel
+
+    def load_image(self, rel: str) -> bytes:
+        data = (self.dir / rel).read_bytes()
+        self._images.setdefault(hashlib.sha256(data).hexdigest(), rel)
+        return data
+
+    def write(self, name: str, data: Any) -> None:
+        write_json_atomic(self.dir / name, data)
+
+    def read(self, name: str) -> Any:
+        return json.loads((self.dir / name).read_text(encoding="utf-8"))
+
+    def exists(self, name: str) -> bool:
+        return (self.dir / name).exists()
