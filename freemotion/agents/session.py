@@ -33,10 +33,13 @@ from freemotion.body.pose import Pose
 from freemotion.body.skeleton import BODY_PART_ORDER
 from freemotion.commands import Poser
 from freemotion.llm import ChatModel, GenerationParams, create_model, resolve_config
+from freemotion.render.renderer import encode_png
 
 #: The paper's upper limit on designed keyframes is not given; 16 covers two walk cycles.
 DEFAULT_MAX_KEYFRAMES = 16
 DEFAULT_IMAGE_SIZE = 512
+#: zlib level of the pictures (1: fast; the files are ~20 % larger than at 3).
+PNG_COMPRESS_LEVEL = 1
 ABLATIONS = ("no-body-part-descriptions", "no-visual-feedback")
 KEYFRAMES_FORMAT = "freemotion.keyframes/1"
 STATE_FORMAT = "freemotion.keyframe_state/1"
@@ -192,7 +195,8 @@ class _Observer:
         if self._last is not None and self._last[0] == key:
             return self._last[1]
         start = time.perf_counter()
-        png = self.renderer.render_png(pose, self._orbit(self.poser.camera_yaw_deg))
+        png = encode_png(self.renderer.render(pose, self._orbit(self.poser.camera_yaw_deg)),
+                         compress_level=PNG_COMPRESS_LEVEL)
         self.render_s += time.perf_counter() - start
         self._last = (key, png)
         return png
@@ -335,16 +339,19 @@ class _Session:
     def _wall(self) -> float:
         return self.elapsed + time.perf_counter() - self._t0
 
-    def _save(self, observer: _Observer | None = None) -> None:
+    def _save(self, observer: _Observer | None = None, *, outputs: bool = True) -> None:
+        """Checkpoint; ``outputs`` also rewrites keyframes.json and report.json."""
         render_s = self.render_s + (observer.render_s if observer else 0.0)
         self.store.write(files.STATE, {
             "format": STATE_FORMAT, "settings": self.settings.to_dict(), "model": self.model.name,
             "keyframes": [k.to_dict() for k in self.keyframes], "current": self.current,
             "designer_turns": [t.to_dict() for t in self.designer_turns],
             "stats": self.stats.to_dict(), "transcript_lines": self.store.transcript_lines,
-            "wall_time_s": self._wall(), "render_s": render_s, "stop_reason": self.stop_reason})
-        self._write_keyframes()
-        self._write_report(render_s)
+            "wall_time_s": self._wall(), "render_s": render_s, "stop_reason": self.stop_reason},
+            compact=True)
+        if outputs:
+            self._write_keyframes()
+            self._write_report(render_s)
 
     def _write_keyframes(self) -> None:
         self.store.write(files.KEYFRAMES, {
@@ -405,7 +412,7 @@ class _Session:
                         break
                     self.current = {"index": k, "spec": answer.to_dict(), "parts_done": [],
                                     "pose_exact": _exact(poser.pose)}
-                    self._save(observer)
+                    self._save(observer, outputs=False)
                 spec = KeyframeSpec.from_dict(self.current["spec"])
                 poser.pose = _from_exact(self.current["pose_exact"])
                 for part in BODY_PART_ORDER:
@@ -418,7 +425,7 @@ class _Session:
                     sub.run(self.caller, poser, k, observer)
                     self.current["parts_done"].append(part)
                     self.current["pose_exact"] = _exact(poser.pose)
-                    self._save(observer)
+                    self._save(observer, outputs=False)
                 prev = self.keyframes[-1]
                 self.keyframes.append(KeyframeRecord(k, poser.pose.copy(), spec.interval_s,
                                                      prev.time_s + spec.interval_s, spec.general,

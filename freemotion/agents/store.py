@@ -11,7 +11,7 @@ Layout of ``DIR``::
     prompts/*.txt     the prompt templates used
 
 JSON files are written atomically (temporary file + ``os.replace``); transcript lines are
-flushed and fsynced one by one, and a torn last line (a kill mid-write) is dropped on reading.
+appended one write each, and a torn last line (a kill mid-write) is dropped on reading.
 """
 
 from __future__ import annotations
@@ -32,15 +32,17 @@ IMAGES = "images"
 PROMPTS = "prompts"
 
 
-def write_json_atomic(path: Path, data: Any) -> None:
-    """Write ``data`` as JSON to ``path`` via a temporary file in the same folder."""
+def write_json_atomic(path: Path, data: Any, *, indent: int | None = 1) -> None:
+    """Write ``data`` as JSON to ``path`` via a temporary file in the same folder.
+
+    The rename is atomic, so a killed process leaves the old or the new file, never half of
+    one. (No fsync: that would guard against power loss, at ~5 ms a file.)"""
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
         with os.fdopen(fd, "w", encoding="utf-8") as f:
-            json.dump(data, f, indent=1, ensure_ascii=False)
-            f.flush()
-            os.fsync(f.fileno())
+            json.dump(data, f, indent=indent, ensure_ascii=False,
+                      separators=None if indent else (",", ":"))
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
@@ -99,12 +101,10 @@ class RunStore:
         return self._lines
 
     def append(self, record: dict[str, Any]) -> None:
-        """Append one record to the transcript (flushed and fsynced)."""
+        """Append one record to the transcript (one write, flushed before returning)."""
         line = json.dumps(record, ensure_ascii=False, separators=(",", ":"))
         with self.transcript_path.open("a", encoding="utf-8") as f:
             f.write(line + "\n")
-            f.flush()
-            os.fsync(f.fileno())
         self._lines += 1
 
     def truncate_transcript(self, lines: int) -> list[dict[str, Any]]:
@@ -133,8 +133,8 @@ class RunStore:
         self._images.setdefault(hashlib.sha256(data).hexdigest(), rel)
         return data
 
-    def write(self, name: str, data: Any) -> None:
-        write_json_atomic(self.dir / name, data)
+    def write(self, name: str, data: Any, *, compact: bool = False) -> None:
+        write_json_atomic(self.dir / name, data, indent=None if compact else 1)
 
     def read(self, name: str) -> Any:
         return json.loads((self.dir / name).read_text(encoding="utf-8"))

@@ -286,12 +286,13 @@ class BuiltinPlanner(ChatModel):
         chain = [j for j in PART_TARGETS[part] if j in targets]
         tried = [c.joint for c in issued if isinstance(c, JointMovement)]
         rolled = any(isinstance(c, JointRoll) for c in issued)
+        rollable = next((c.choices for c in part_commands(part) if c.kind == "joint_roll"), ())
         for i, joint in enumerate(chain):
             error = targets[joint] - current[joint]
             if np.linalg.norm(error) <= TOLERANCE_M:
                 continue
-            if i == 1 and tried.count(joint) >= 1 and not rolled and part != "torso":
-                roll = self._twist(chain[0], joint, current, targets[joint])
+            if i >= 1 and tried.count(joint) >= 1 and not rolled and part != "torso":
+                roll = self._twist(chain[i - 1], joint, current, targets[joint], rollable)
                 if roll is not None:
                     return roll
             if tried.count(joint) < TRIES_PER_JOINT:
@@ -307,12 +308,12 @@ class BuiltinPlanner(ChatModel):
 
 
     @staticmethod
-    def _twist(mid: str, joint: str, current: dict[str, np.ndarray],
-               target: np.ndarray) -> JointRoll | None:
+    def _twist(mid: str, joint: str, current: dict[str, np.ndarray], target: np.ndarray,
+               rollable: tuple[str, ...]) -> JointRoll | None:
         """Roll the limb root (hip/shoulder) about its bone so that ``joint`` (ankle/wrist)
         turns toward ``target`` around the upper bone."""
         root = SKELETON.joint(mid).parent
-        if root is None or root not in current:
+        if root is None or root not in current or root not in rollable:
             return None
         axis = current[mid] - current[root]
         axis = axis / np.linalg.norm(axis)

@@ -1,0 +1,106 @@
+"""``freemotion generate`` (the keyframe stage for now) and ``freemotion bench agents``.
+
+Thin: parsing options and printing; the work is :func:`~freemotion.agents.generate_keyframes`.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Optional
+
+import typer
+
+
+def register(app: typer.Typer, *, bench_app: typer.Typer, eval_app: typer.Typer) -> None:
+    @app.command()
+    def generate(
+        text: str = typer.Argument("", help="The instruction, e.g. \"a person walks forward\"."),
+        out: Optional[Path] = typer.Option(None, "--out", help="Output folder of the run."),
+        llm: Optional[str] = typer.Option(None, "--llm", help="Model spec: openai:MODEL, "
+                                          "anthropic:MODEL, ollama:MODEL, replay:DIR, human, "
+                                          "builtin (default when nothing is configured)."),
+        max_keyframes: Optional[int] = typer.Option(None, "--max-keyframes", help="Most "
+                                                    "keyframes to design (default 16)."),
+        commands_per_part: Optional[int] = typer.Option(None, "--commands-per-part",
+                                                        help="Most commands per body part and "
+                                                        "keyframe (default 5)."),
+        samples: int = typer.Option(1, "--samples", help="Independent runs (DIR/sample_00 …) "
+                                    "with seeds SEED, SEED+1 …"),
+        seed: Optional[int] = typer.Option(None, "--seed", help="Sampling seed (default 0)."),
+        temperature: Optional[float] = typer.Option(None, "--temperature",
+                                                    help="Sampling temperature."),
+        tracker: str = typer.Option("none", "--tracker", help="Physics tracking after the "
+                                    "keyframes (only 'none' so far)."),
+        resume: Optional[Path] = typer.Option(None, "--resume", help="Continue the interrupted "
+                                              "run in this folder."),
+        no_cache: bool = typer.Option(False, "--no-cache", help="Neither read nor write the "
+                                      "model answer cache."),
+        ablation: Optional[str] = typer.Option(None, "--ablation", help="no-body-part-"
+                                               "descriptions or no-visual-feedback."),
+        image_size: Optional[int] = typer.Option(None, "--image-size", help="Picture side in "
+                                                 "pixels (default 512)."),
+        as_json: bool = typer.Option(False, "--json", help="Print one JSON object."),
+    ) -> None:
+        """Design and animate the keyframes of TEXT with the MLLM agents."""
+        from rich.console import Console
+
+        from freemotion.agents.session import SessionError, generate_keyframes, generate_samples
+        from freemotion.llm import LLMError
+
+        err = Console(stderr=True)
+        if tracker != "none":
+            raise typer.BadParameter("only --tracker none is available in this stage",
+                                     param_hint="--tracker")
+        directory = resume or out
+        if directory is None:
+            raise typer.BadParameter("give --out DIR (or --resume DIR)", param_hint="--out")
+        if resume is None and not text.strip():
+            raise typer.BadParameter("give the instruction TEXT", param_hint="TEXT")
+        kwargs = dict(llm=llm, max_keyframes=max_keyframes, commands_per_part=commands_per_part,
+                      temperature=temperature, ablation=ablation, image_size=image_size,
+                      no_cache=no_cache,
+                      progress=None if as_json else (lambda line: err.print(f"[dim]{line}[/]")))
+        try:
+            if resume is not None:
+                runs = [generate_keyframes(text, out_dir=resume, resume=True, **kwargs)]
+            elif samples > 1:
+                runs = generate_samples(text, samples, out_dir=directory, seed=seed, **kwargs)
+            else:
+                runs = [generate_keyframes(text, out_dir=directory, seed=seed, **kwargs)]
+        except (SessionError, LLMError, ValueError, RuntimeError) as e:
+            err.print(f"[red]error:[/] {e}")
+            if directory is not None and (Path(directory) / "state.json").exists():
+                err.print(f"The finished steps are saved: continue with --resume {directory}")
+            raise typer.Exit(1) from None
+        if runs[0].notice:
+            err.print(runs[0].notice)
+        summary = [{"out": str(r.directory), "model": r.model, "keyframes": len(r.keyframes) - 1,
+                    "stop_reason": r.stop_reason, "duration_s": float(r.times_s[-1]),
+                    "model_calls": r.report.get("model_calls"), "seed": r.settings.seed}
+                   for r in runs]
+        if as_json:
+            typer.echo(json.dumps(summary[0] if len(summary) == 1 else {"samples": summary}))
+        else:
+            for s in summary:
+                typer.echo(f"{s['out']}: {s['keyframes']} keyframes over {s['duration_s']:.2f} s "
+                           f"({s['stop_reason']}, {s['model_calls']} model calls, {s['model']})")
+
+    @bench_app.command("agents")
+    def bench_agents_cmd(
+        image_size: int = typer.Option(512, "--image-size"),
+        motion: Optional[list[str]] = typer.Option(None, "--motion", help="Only these motions."),
+        as_json: bool = typer.Option(False, "--json", help="Print one JSON object."),
+    ) -> None:
+        """Builtin planner over its catalogue: keyframes, calls, commands, s per keyframe."""
+        from freemotion.agents.bench import bench_agents
+
+        result = bench_agents(motion or None, image_size=image_size)
+        if as_json:
+            typer.echo(json.dumps(result))
+        else:
+            for name, row in result["motions"].items():
+                typer.echo(f"{name:22s} {row['keyframes']:2d} kf  "
+                           f"{row['model_calls_per_keyframe']:5.1f} calls/kf  "
+                           f"{row['seconds_per_keyframe']:.2f} s/kf")
+            typer.echo(f"median {result['seconds_per_keyframe']:.2f} s per keyframe")

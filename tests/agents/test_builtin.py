@@ -1,0 +1,125 @@
+"""The builtin planner: every catalogue motion and style gives a valid keyframe sequence."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from freemotion.agents import DesignDone, KeyframeSpec, generate_keyframes, parse_designer_output
+from freemotion.agents.builtin import MOTIONS, STYLES, BuiltinPlanner, recognise
+from freemotion.agents.designer import KeyframeDesigner
+from freemotion.agents.prompts import load_prompt
+from freemotion.body.kinematics import KinematicModel
+from freemotion.body.skeleton import SKELETON
+from freemotion.llm import GenerationParams, LLMResponseError, Message, create_model
+from tests.agents.conftest import SIZE
+
+PLANNER = BuiltinPlanner()
+COORDS = "(coordinates omitted)"
+
+
+def _designer_sequence(instruction: str, params=GenerationParams(temperature=0)) -> list:
+    designer = KeyframeDesigner(load_prompt("designer_v1"), instruction, max_keyframes=16)
+    messages = [Message("user", designer.first_prompt(COORDS))]
+    answers = []
+    for k in range(20):
+        text = PLANNER.complete(messages, params).text
+        answer = parse_designer_output(text)
+        answers.append(answer)
+        if isinstance(answer, DesignDone):
+            return answers
+        messages += [Message("assistant", text),
+                     Message("user", designer.next_prompt(k + 1, answer.general, COORDS))]
+    raise AssertionError("the planner never said Done")
+
+
+@pytest.mark.parametrize("motion", [m.name for m in MOTIONS])
+def test_every_motion_designs_a_valid_sequence(motion):
+    answers = _designer_sequence(motion)
+    specs = answers[:-1]
+    assert isinstance(answers[-1], DesignDone) and 2 <= len(specs) <= 16
+    for spec in specs:
+        assert isinstance(spec, KeyframeSpec)
+        assert 0.1 <= spec.interval_s <= 2.0
+        assert all(spec.parts[p] for p in ("left_leg", "right_leg", "torso", "head", "left_arm",
+                                           "right_arm"))
+        assert "Target joint positions" in spec.parts["left_arm"]
+
+
+@pytest.mark.parametrize("style", [s.name for s in STYLES])
+def test_every_style_changes_the_walk(style):
+    plain = _designer_sequence("a person walks")[:-1]
+    styled = _designer_sequence(f"a person walks, {style}" if style != "old"
+                                else "walk like an old man")[:-1]
+    assert recognise(f"walk {style}")[1].name == style
+    assert len(styled) == len(plain)
+    assert styled[0].general != plain[0].general
+    assert ([s.parts["torso"] + s.parts["head"] + s.parts["left_arm"] for s in styled]
+            != [s.parts["torso"] + s.parts["head"] + s.parts["left_arm"] for s in plain])
+    if style in ("old", "depressed", "drunk", "heavy"):
+        assert sum(s.interval_s for s in styled) > sum(s.interval_s for s in plain)
+    if style in ("angry", "childlike"):
+        assert sum(s.interval_s for s in styled) < sum(s.interval_s for s in plain)
+
+
+@pytest.mark.parametrize("text, motion, style", [
+    ("a person walks forward", "walk", "neutral"), ("Walk", "walk", "neutral"),
+    ("A person jumps happily", "jump", "happy"), ("walk like an old man", "walk", "old"),
+    ("sit on the chair", "sit", "neutral"), ("warm_up", "warm up", "neutral"),
+    ("lift_dumbbell", "lift dumbbell", "neutral"), ("Turn steering wheel", "turn steering wheel",
+                                                      "neutral"),
+])
+def test_recognises_instructions(text, motion, style):
+    m, s = recognise(text)
+    assert (m.name, s.name) == (motion, style)
+
+
+def test_unknown_instruction_fails_clearly():
+    designer = KeyframeDesigner(load_prompt("designer_v1"), "a person dances salsa",
+                                max_keyframes=16)
+    with pytest.raises(LLMResponseError, match="catalogue.*walk"):
+        PLANNER.complete([Message("user", designer.first_prompt(COORDS))], GenerationParams())
+
+
+def test_seeds_give_diverse_warm_ups():
+    firsts = {_designer_sequence("warm up", GenerationParams(seed=s))[0].general
+              for s in range(6)}
+    assert len(firsts) == 2  # arms horizontal, or arms swung vertically
+
+
+def test_builtin_is_registered_and_default():
+    assert create_model("builtin").name == "builtin"
+
+
+def test_walking_moves_forward_with_alternating_feet(tmp_path):
+    run = generate_keyframes("a person walks forward", llm="builtin", out_dir=tmp_path,
+                             image_size=SIZE)
+    assert run.stop_reason == "done" and len(run.keyframes) == 9
+    km = KinematicModel()
+    pos = np.stack([km.joint_positions_agent(k.pose) for k in run.keyframes])
+    lo = np.array([km.lowest_point(k.pose) for k in run.keyframes])
+    assert pos[-1, 0, 2] - pos[0, 0, 2] > 1.5  # the pelvis travels forward (+Z)
+    assert np.all(np.diff(pos[:, 0, 2]) > 0)
+    assert np.all(np.abs(lo) < 0.03)  # something always touches the ground
+    la, ra = SKELETON.index["left_ankle"], SKELETON.index["right_ankle"]
+    ahead = np.sign(pos[[1, 3, 5, 7], ra, 2] - pos[[1, 3, 5, 7], la, 2])
+    assert list(ahead) == [1, -1, 1, -1]  # right, left, right, left foot in front
+    steps = np.abs(pos[[1, 3, 5, 7], ra, 2] - pos[[1, 3, 5, 7], la, 2])
+    assert np.all((steps > 0.4) & (steps < 0.7))
+    assert all(0.4 <= k.interval_s <= 0.6 for k in run.keyframes[1:])
+    assert run.report["command_errors"] == 0
+
+
+@pytest.mark.parametrize("instruction", ["A person jumps happily", "sit on the chair",
+                                         "lie down"])
+def test_full_sessions_reach_their_targets(tmp_path, instruction):
+    run = generate_keyframes(instruction, llm="builtin", out_dir=tmp_path, image_size=SIZE)
+    assert run.stop_reason == "done" and run.report["command_errors"] == 0
+    km = KinematicModel()
+    heights = [km.joint_positions_agent(k.pose)[0, 1] for k in run.keyframes]
+    if "sit" in instruction:
+        assert heights[-1] < 0.7
+    if "lie" in instruction:
+        assert heights[-1] < 0.2
+    if "jump" in instruction:
+        assert max(heights) > 1.05  # standing: 0.945
