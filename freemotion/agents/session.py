@@ -22,7 +22,7 @@ import numpy as np
 from freemotion.agents.animator import DEFAULT_COMMANDS_PER_PART, SubAnimator
 from freemotion.agents.caller import ModelCaller, RunStats
 from freemotion.agents.coordinates import format_joint_coordinates
-from freemotion.agents.designer import INITIAL_DESCRIPTION, AgentError, KeyframeDesigner, Turn
+from freemotion.agents.designer import INITIAL_DESCRIPTION, KeyframeDesigner, Turn
 from freemotion.agents.prompts import ANIMATOR_PROMPT, DESIGNER_PROMPT, copy_prompts, load_prompt
 from freemotion.agents.spec import DesignDone, KeyframeSpec
 from freemotion.agents import store as files
@@ -43,6 +43,7 @@ PNG_COMPRESS_LEVEL = 1
 ABLATIONS = ("no-body-part-descriptions", "no-visual-feedback")
 KEYFRAMES_FORMAT = "freemotion.keyframes/1"
 STATE_FORMAT = "freemotion.keyframe_state/1"
+REPORT_FORMAT = "freemotion.keyframe_report/1"
 
 
 class SessionError(ValueError):
@@ -153,6 +154,8 @@ class KeyframeRun:
             raise SessionError(f"{directory} holds no {files.KEYFRAMES}")
         data = store.read(files.KEYFRAMES)
         report = store.read(files.REPORT) if store.exists(files.REPORT) else {}
+        if report.get("format") != REPORT_FORMAT:  # the pipeline's report.json embeds ours
+            report = report.get("agents", {})
         return cls(Path(directory), KeyframeSettings.from_dict(data["settings"]), data["model"],
                    [KeyframeRecord.from_dict(k) for k in data["keyframes"]],
                    data.get("stop_reason", ""), report)
@@ -366,7 +369,7 @@ class _Session:
         wall = self._wall()
         outside = max(wall - s.model_wait_s, 0.0)
         report = {
-            "format": "freemotion.keyframe_report/1", "instruction": self.settings.instruction,
+            "format": REPORT_FORMAT, "instruction": self.settings.instruction,
             "model": self.model.name, "keyframes": designed,
             "stop_reason": self.stop_reason or "running", **s.to_dict(),
             "calls_per_keyframe_mean": (s.model_calls / designed) if designed else None,

@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import io
 import json
-from pathlib import Path
 
 import pytest
 from PIL import Image
@@ -16,7 +15,7 @@ from freemotion.agents.designer import AgentError
 from freemotion.body.pose import Pose
 from freemotion.llm import LLMResponseError, create_model
 from tests.agents.conftest import SIZE, all_text, request_messages
-from tests.support.llm_server import FAKE_API_KEY, Reply
+from tests.support.llm_server import FAKE_API_KEY
 
 DESIGN = ("The humanoid should step.\n[Start of description]\nGeneral next-keyframe description: "
           "The humanoid crouches a little.\nPelvis next-keyframe movement: The pelvis of the "
