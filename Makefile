@@ -17,7 +17,8 @@ $(STAMP): pyproject.toml constraints/ci.txt
 setup: $(STAMP)
 
 demo: setup
-	$(VENV)/bin/freemotion demo --out out/demo
+	rm -rf out/demo
+	$(VENV)/bin/freemotion generate "a person walks forward" --llm builtin --out out/demo
 
 test: setup
 	$(PY) -m pytest -q -x -p no:cacheprovider

@@ -8,7 +8,10 @@
 ``images/``                   the pictures the agents looked at
 ``prompts/``                  the exact prompt templates used
 ``motion_kinematic.npz``      the interpolated keyframes (20 fps, :class:`~freemotion.motion.clip.Clip`)
-``motion.npz``                the physically tracked clip (the kinematic one with ``--tracker none``)
+``motion.npz``                the clip to use: the tracked one when tracking succeeded, else the
+                              kinematic one (``report.json`` says which, and why)
+``motion_tracked.npz``        the simulated clip as tracked (up to the failure, if it failed)
+``tracking.json``             tracking metrics (success, MPJPE, failure frame and reason)
 ``motion.bvh``                BVH of ``motion.npz`` (Y-up, metres)
 ``motion_humanml3d.npy``      (T, 22, 3) joints, Y-up, 20 fps
 ``motion_smpl.npz``           SMPL-style parameters (AMASS layout)
@@ -36,7 +39,8 @@ TRACKERS = ("auto", "controlvae", "sampling", "none")
 
 #: The run folder's files, named once.
 KINEMATIC = "motion_kinematic.npz"
-TRACKED = "motion.npz"
+MOTION = "motion.npz"
+TRACKED = "motion_tracked.npz"
 TRACKING = "tracking.json"
 REPORT = "report.json"
 OUTPUTS = {
@@ -65,8 +69,9 @@ class Result:
 
     @property
     def motion(self) -> Clip:
-        """The clip to use: the tracked one when there is one."""
-        return self.tracked if self.tracked is not None else self.kinematic
+        """The clip to use (``motion.npz``): the tracked one when tracking succeeded."""
+        ok = self.tracked is not None and bool(self.report.get("tracking", {}).get("success"))
+        return self.tracked if ok else self.kinematic
 
 
 def _stage(report: dict, name: str, say: Callable[[str, str], None]):
@@ -202,7 +207,6 @@ def generate(
     tracked: Clip | None = None
     with _stage(report, "tracking", say):
         if tracker_name == "none":
-            shutil.copyfile(folder / KINEMATIC, folder / TRACKED)
             report["tracking"] = {"tracker": "none"}
         elif resume and (folder / TRACKED).exists() and (folder / TRACKING).exists():
             tracked = Clip.load(folder / TRACKED)
@@ -223,9 +227,22 @@ def generate(
             (folder / TRACKING).write_text(json.dumps(metrics, indent=2, default=float))
             report["tracking"] = metrics
 
-    # 4. exports
-    motion = tracked if tracked is not None else kinematic
-    paths = {"kinematic": folder / KINEMATIC, "motion": folder / TRACKED}
+    # 4. exports: of the tracked clip when tracking succeeded; a failed (shortened) simulation
+    # is kept beside it, but the exports keep the full kinematic motion and say so.
+    ok = tracked is not None and bool(report["tracking"].get("success"))
+    motion = tracked if ok else kinematic
+    if tracker_name == "none":
+        report["motion_source"] = "kinematic (no tracking requested)"
+    elif ok:
+        report["motion_source"] = "tracked"
+    else:
+        t = report["tracking"]
+        report["motion_source"] = (f"kinematic (tracking failed at frame {t.get('failed_frame')}: "
+                                   f"{t.get('reason', '')})")
+    shutil.copyfile(folder / (TRACKED if ok else KINEMATIC), folder / MOTION)
+    paths = {"kinematic": folder / KINEMATIC, "motion": folder / MOTION}
+    if tracked is not None:
+        paths["tracked"] = folder / TRACKED
     with _stage(report, "exports", say):
         from freemotion.motion.export_bvh import export_bvh
         from freemotion.motion.export_humanml3d import export_humanml3d

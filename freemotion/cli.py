@@ -40,6 +40,101 @@ def version() -> None:
 
 
 @app.command()
+def generate(
+    text: str = typer.Argument(..., help='The instruction, e.g. "a person walks forward".'),
+    llm: str = typer.Option(None, "--llm", help="Model spec: openai:MODEL, anthropic:MODEL, "
+                            "ollama:MODEL, replay:DIR, human, builtin (default: configured, "
+                            "else builtin)."),
+    scene: str = typer.Option(None, "--scene", help="Scene file (JSON/YAML) or type name."),
+    out: str = typer.Option(None, "--out", help="Run folder (default runs/<time>)."),
+    tracker: str = typer.Option("auto", "--tracker", help="auto, controlvae, sampling or none."),
+    resume: str = typer.Option(None, "--resume", help="Continue the interrupted run in DIR."),
+    max_keyframes: int = typer.Option(None, "--max-keyframes", help="Most keyframes (16)."),
+    commands_per_part: int = typer.Option(None, "--commands-per-part",
+                                          help="Most commands per body part (5)."),
+    samples: int = typer.Option(1, "--samples", help="Independent runs DIR/sample_00 … with "
+                                "seeds SEED, SEED+1 … (paper, Motion Diversity)."),
+    seed: int = typer.Option(None, "--seed"),
+    temperature: float = typer.Option(None, "--temperature"),
+    ablation: str = typer.Option(None, "--ablation",
+                                 help="no-body-part-descriptions or no-visual-feedback."),
+    policy: str = typer.Option(None, "--policy", help="Learned tracker checkpoint."),
+    no_cache: bool = typer.Option(False, "--no-cache", help="Bypass the model answer cache."),
+    no_preview: bool = typer.Option(False, "--no-preview", help="Skip the MP4 preview."),
+    quiet: bool = typer.Option(False, "--quiet", help="No progress display."),
+    as_json: bool = typer.Option(False, "--json", help="Print report.json."),
+) -> None:
+    """Text → keyframes → interpolation → physics tracking → exports, viewer and report."""
+    import json
+    from pathlib import Path
+
+    from rich.console import Console
+
+    from freemotion.api import generate as run_pipeline
+    from freemotion.progress import PipelineProgress
+
+    console = Console(stderr=True)
+    folder = resume or out
+    if samples < 1:
+        console.print("[red]error:[/red] --samples must be at least 1")
+        raise typer.Exit(2)
+    if samples > 1:
+        base = Path(folder) if folder else Path("runs") / "samples"
+        for i in range(samples):
+            sub = base / f"sample_{i:02d}"
+            argv = [text, "--out", str(sub), "--tracker", tracker, "--seed",
+                    str((seed or 0) + i), "--quiet"]
+            if resume:
+                argv = [text, "--resume", str(sub), "--tracker", tracker, "--quiet"]
+            for flag, v in (("--llm", llm), ("--scene", scene), ("--max-keyframes", max_keyframes),
+                            ("--commands-per-part", commands_per_part),
+                            ("--temperature", temperature), ("--ablation", ablation),
+                            ("--policy", policy)):
+                if v is not None:
+                    argv += [flag, str(v)]
+            argv += ["--no-cache"] * no_cache + ["--no-preview"] * no_preview
+            console.print(f"sample {i + 1} of {samples}: {sub}")
+            generate_cmd = typer.main.get_command(app)
+            generate_cmd.main(["generate", *argv], standalone_mode=False)
+        return
+    try:
+        with PipelineProgress(console, enabled=not (quiet or as_json),
+                              max_keyframes=max_keyframes or 16) as display:
+            result = run_pipeline(
+                text, llm=llm, scene=scene, out=folder, tracker=tracker, resume=bool(resume),
+                max_keyframes=max_keyframes, commands_per_part=commands_per_part, seed=seed,
+                temperature=temperature, ablation=ablation, no_cache=no_cache,
+                preview=not no_preview, policy=policy, progress=display.update)
+    except Exception as e:  # every error type of the pipeline carries a message for the user
+        from freemotion.progress import user_error
+
+        message = user_error(e)
+        if message is None:
+            raise
+        console.print(f"[red]error:[/red] {message}")
+        if folder and Path(folder).exists():
+            console.print(f"What was finished is saved; continue with --resume {folder}")
+        raise typer.Exit(1)
+    if as_json:
+        typer.echo(json.dumps(result.report, indent=2, default=float))
+        return
+    if "notice" in result.report:
+        console.print(f"[yellow]note:[/yellow] {result.report['notice']}")
+    tr = result.report.get("tracking", {})
+    console.print(f"[bold]Done:[/bold] {result.directory.resolve()}")
+    if tr.get("tracker") not in (None, "none"):
+        console.print(f"tracking ({tr['tracker']}): success={tr.get('success')}, "
+                      f"MPJPE {tr.get('mpjpe_mm', float('nan')):.0f} mm")
+    source = result.report.get("motion_source", "")
+    if source.startswith("kinematic (tracking failed"):
+        console.print(f"[yellow]warning:[/yellow] motion.npz and the exports hold the {source}; "
+                      "the simulated attempt is in motion_tracked.npz and in the viewer.")
+    viewer = result.paths.get("viewer")
+    if viewer:
+        console.print(f"Open the viewer: {viewer.resolve().as_uri()}")
+
+
+@app.command()
 def demo(out: str = typer.Option("out/demo", "--out", help="Output folder.")) -> None:
     """The offline demo run by `make demo`."""
     from importlib.resources import files

@@ -13,7 +13,7 @@ import typer
 
 
 def register(app: typer.Typer, *, bench_app: typer.Typer, eval_app: typer.Typer) -> None:
-    @app.command()
+    @app.command("keyframes")
     def generate(
         text: str = typer.Argument("", help="The instruction, e.g. \"a person walks forward\"."),
         out: Optional[Path] = typer.Option(None, "--out", help="Output folder of the run."),

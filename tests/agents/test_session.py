@@ -171,7 +171,7 @@ def test_samples_use_distinct_seeds(tmp_path):
 def test_cli_generate_and_default_notice(tmp_path, monkeypatch):
     from freemotion.cli import app
 
-    result = CliRunner().invoke(app, ["generate", "walk", "--out", str(tmp_path / "r"),
+    result = CliRunner().invoke(app, ["keyframes", "walk", "--out", str(tmp_path / "r"),
                                       "--max-keyframes", "1", "--commands-per-part", "2",
                                       "--image-size", str(SIZE), "--json"])
     assert result.exit_code == 0, result.output
@@ -179,7 +179,7 @@ def test_cli_generate_and_default_notice(tmp_path, monkeypatch):
     assert out["model"] == "builtin" and out["keyframes"] == 1
     assert "builtin planner" in result.output
     assert KeyframeRun.load(tmp_path / "r").keyframes[1].interval_s > 0
-    bad = CliRunner().invoke(app, ["generate", "dance the tango", "--out", str(tmp_path / "x"),
+    bad = CliRunner().invoke(app, ["keyframes", "dance the tango", "--out", str(tmp_path / "x"),
                                    "--image-size", str(SIZE)])
     assert bad.exit_code == 1 and "catalogue" in bad.output
 
