@@ -134,23 +134,6 @@ def generate(
         console.print(f"Open the viewer: {viewer.resolve().as_uri()}")
 
 
-@app.command()
-def demo(out: str = typer.Option("out/demo", "--out", help="Output folder.")) -> None:
-    """The offline demo run by `make demo`."""
-    from importlib.resources import files
-    from pathlib import Path
-
-    from freemotion.body.pose import Pose
-    from freemotion.commands.cli import read_command_lines, run_pose_session
-
-    lines = (files("freemotion.commands") / "demo_commands.txt").read_text().splitlines()
-    folder = Path(out)
-    reports, _ = run_pose_session(read_command_lines(lines), folder, Pose.standing(),
-                                  log=typer.echo)
-    typer.echo(f"Pictures of each step: {folder.resolve()}/step_00.png … "
-               f"step_{len(reports):02d}.png; final pose: {folder.resolve() / 'pose.json'}")
-
-
 def _register_all() -> None:
     for name in _COMMAND_MODULES:
         try:

@@ -11,8 +11,9 @@ import numpy as np
 from freemotion.motion.bvh import read_bvh
 from freemotion.motion.metrics import lowest_points, plausibility
 from freemotion.motion.retarget import retarget
+from freemotion.paths import cmu_dir
 
-DEFAULT_FOLDER = Path("/work/shared/mocap/cmu")
+DEFAULT_FOLDER = cmu_dir()
 
 
 def bench_cmu(folder: str | Path = DEFAULT_FOLDER) -> dict:

@@ -10,6 +10,7 @@ from pathlib import Path
 import typer
 from rich.console import Console
 from rich.table import Table
+from freemotion.paths import cmu_dir
 
 
 class ExportFormat(str, Enum):
@@ -146,7 +147,7 @@ def register(app: typer.Typer, *, bench_app: typer.Typer, eval_app: typer.Typer)
 
     @bench_app.command("motion")
     def bench_cmd(
-        folder: Path = typer.Option(Path("/work/shared/mocap/cmu"), help="Folder of BVH files."),
+        folder: Path = typer.Option(cmu_dir(), help="Folder of BVH files."),
         as_json: bool = typer.Option(True, "--json/--table", help="JSON (default) or a table."),
     ) -> None:
         """Import every BVH of a folder; timings, speeds and plausibility metrics."""

@@ -22,9 +22,9 @@ from freemotion.motion.clip import Clip
 from freemotion.physics.reference import Reference
 from freemotion.physics.scene import Scene
 from freemotion.physics.synthetic import SYNTHETIC_CLIPS
+from freemotion.paths import cmu_dir
 
-CMU_DIR = Path(os.environ.get("FREEMOTION_CMU_DIR", Path(__file__).resolve().parents[2] / ".." /
-                              "shared" / "mocap" / "cmu"))
+CMU_DIR = cmu_dir()
 #: CMU clips the tracking benchmark uses (walk, run, jump, and two others).
 CMU_CLIPS = ("02_02", "02_03", "02_04", "143_18", "143_23")
 

@@ -18,8 +18,9 @@ from freemotion.agents import (
 from freemotion.agents.prompts import load_prompt
 from freemotion.body.kinematics import KinematicModel
 from freemotion.body.pose import Pose
+from freemotion.paths import paper_path
 
-PAPER = Path("/work/shared/paper/freemotion.tex")
+PAPER = paper_path()
 
 
 def _paper_output() -> str:

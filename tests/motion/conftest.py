@@ -4,9 +4,11 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from freemotion.paths import cmu_dir
+
 import pytest
 
-CMU_DIR = Path("/work/shared/mocap/cmu")
+CMU_DIR = cmu_dir()
 CMU_FILES = sorted(CMU_DIR.glob("*.bvh"))
 
 
