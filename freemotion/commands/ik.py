@@ -23,6 +23,11 @@ from freemotion.body.skeleton import SKELETON
 POSITION_TOLERANCE = 1e-4
 #: Largest change of one hinge per iteration (radians), for robustness far from the solution.
 MAX_STEP = 0.35
+#: Restarts when a descent ends short of a target, for chains of at most this many hinges.
+RESTARTS = 3
+RESTART_ITERATIONS = 40
+RESTART_MAX_HINGES = 9
+RESTART_SEED = 0
 
 
 @dataclass(frozen=True)
@@ -178,6 +183,19 @@ class PositionIK:
                 (not ok1 and cost2 < cost - 1e-12)))
             if better:
                 q, cost = q2, cost2
+        if np.sqrt(cost) > POSITION_TOLERANCE and len(q) <= RESTART_MAX_HINGES:
+            # Joint limits can trap a descent in a local minimum: a few deterministic restarts
+            # from spread-out starts inside the ranges; keep the best.
+            rng = np.random.default_rng(RESTART_SEED)
+            for _ in range(RESTARTS):
+                seed = rng.uniform(lo + 0.2 * (hi - lo), hi - 0.2 * (hi - lo))
+                q2, cost2, it2 = self._descend(work, rows, cols, seed, lo, hi, bodies, goal,
+                                               jnt_ids, RESTART_ITERATIONS)
+                it += it2
+                if cost2 < cost - 1e-12:
+                    q, cost = q2, cost2
+                if np.sqrt(cost) <= POSITION_TOLERANCE:
+                    break
         work.angles[rows, cols] = q
         pos = self.km.joint_positions(work)
         residuals = {t.joint: float(np.linalg.norm(pos[SKELETON.index[t.joint]] - t.position))
