@@ -127,10 +127,10 @@ def register(app: typer.Typer, *, bench_app: typer.Typer, eval_app: typer.Typer)
     def bench_commands(
         samples: int = typer.Option(200, help="Random reachable targets per command type."),
         seed: int = typer.Option(0),
-        as_json: bool = typer.Option(True, "--json/--no-json", help="Print JSON (default)."),
+        as_json: bool = typer.Option(False, "--json", help="One line of JSON (default: indented)."),
     ) -> None:
         """Latency (median, p95 ms) and residual (mm) of each pose command."""
         from freemotion.commands.bench import run
 
         result = run(samples=samples, seed=seed)
-        typer.echo(json.dumps(result, indent=2 if not as_json else None))
+        typer.echo(json.dumps(result, indent=None if as_json else 2))
