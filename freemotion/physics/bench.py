@@ -3,9 +3,11 @@
 * :func:`bench_sim`: simulated seconds per wall second, single thread, PD to a clip (standing,
   stepping in place) on flat ground and on a rough height field. ``realtime_factor`` is the
   worst case.
-* :func:`bench_tracking`: a tracker over reference clips (the CMU clips once the BVH importer is
-  available, and the synthetic keyframe clips): per-clip success, MPJPE, wall seconds per second
-  of motion; totals over all clips.
+* :func:`bench_tracking`: a tracker over reference clips (CMU clips imported by
+  ``freemotion.motion.bvh.read_bvh`` and retargeted by ``freemotion.motion.retarget.retarget``,
+  and the synthetic keyframe clips): per-clip success, MPJPE, wall (and CPU) seconds per second
+  of motion; totals over all clips, and the machine's load average (other jobs share the cores,
+  so wall time depends on them; CPU time much less).
 """
 
 from __future__ import annotations
@@ -25,8 +27,9 @@ from freemotion.physics.synthetic import SYNTHETIC_CLIPS
 
 CMU_DIR = Path(os.environ.get("FREEMOTION_CMU_DIR", Path(__file__).resolve().parents[2] / ".." /
                               "shared" / "mocap" / "cmu"))
-#: CMU clips the tracking benchmark uses (walk, run, jump, and two others).
-CMU_CLIPS = ("02_02", "02_03", "02_04", "143_18", "143_23")
+#: CMU clips the tracking benchmark uses by default: walk, run, jump (any other file of CMU_DIR
+#: can be named with ``clips``, e.g. 143_18 sit down, 143_23 punching).
+CMU_CLIPS = ("02_02", "02_03", "02_04")
 
 
 def bench_sim(seconds: float = 5.0) -> dict:
@@ -60,12 +63,11 @@ def bench_sim(seconds: float = 5.0) -> dict:
 
 def load_cmu(name: str, max_seconds: float | None = None) -> Clip | None:
     """A CMU clip retargeted to the skeleton (``freemotion.motion.bvh.read_bvh`` then
-    ``freemotion.motion.retarget.retarget``), or None while that importer is missing."""
-    try:
-        from freemotion.motion.bvh import read_bvh
-        from freemotion.motion.retarget import retarget
-    except ImportError:
-        return None
+    ``freemotion.motion.retarget.retarget``, 20 fps), cut to ``max_seconds``; None when
+    ``CMU_DIR`` has no such file."""
+    from freemotion.motion.bvh import read_bvh
+    from freemotion.motion.retarget import retarget
+
     path = CMU_DIR / f"{name}.bvh"
     if not path.exists():
         return None
@@ -83,15 +85,17 @@ def reference_clips(names: list[str] | None = None,
     out: dict[str, Clip] = {}
     skipped: list[str] = []
     for n in wanted:
-        if n in SYNTHETIC_CLIPS:
+        if n.removeprefix("synthetic:") in SYNTHETIC_CLIPS:
+            n = n.removeprefix("synthetic:")
             clip = SYNTHETIC_CLIPS[n]()
             if max_seconds is not None:
                 clip = clip.slice(0, int(max_seconds * clip.fps) + 1)
             out[f"synthetic:{n}"] = clip
         else:
+            n = n.removeprefix("cmu:")
             clip = load_cmu(n, max_seconds)
             if clip is None:
-                skipped.append(f"{n} (CMU import needs freemotion.motion.bvh, not available yet)")
+                skipped.append(f"{n} (no {n}.bvh in {CMU_DIR.resolve()})")
             else:
                 out[f"cmu:{n}"] = clip
     return out, skipped
@@ -107,17 +111,21 @@ def bench_tracking(tracker_name: str = "sampling", clips: list[str] | None = Non
     tracker = make_tracker(tracker_name, **tracker_options)
     refs, skipped = reference_clips(clips, max_seconds)
     rows = []
+    load_start = os.getloadavg()[0]
     for name, clip in refs.items():
         if progress:
             progress(name)
+        cpu0 = time.process_time()
         res = tracker.track(clip, Scene.flat())
+        cpu = time.process_time() - cpu0
         m = tracking_metrics(clip, res.clip)
         rows.append({"clip": name, "success": bool(res.success and m["success"]),
                      "mpjpe_mm": m["mpjpe_mm"], "mpjpe_local_mm": m["mpjpe_local_mm"],
                      "accel_error": m["accel_error"], "failed_frame": m["failed_frame"],
                      "reason": res.reason, "motion_s": res.motion_s,
                      "reference_s": clip.duration, "wall_s": res.wall_s,
-                     "wall_s_per_motion_s": res.wall_s_per_motion_s})
+                     "wall_s_per_motion_s": res.wall_s_per_motion_s,
+                     "cpu_s_per_motion_s": cpu / max(res.motion_s, 1e-9)})
     total_motion = sum(r["motion_s"] for r in rows)
     frames = [r["mpjpe_mm"] for r in rows]
     return {
@@ -126,5 +134,9 @@ def bench_tracking(tracker_name: str = "sampling", clips: list[str] | None = Non
         "mpjpe_mm": float(np.mean(frames)) if frames else None,
         "wall_s_per_motion_s": (sum(r["wall_s"] for r in rows) / total_motion
                                 if total_motion else None),
+        "cpu_s_per_motion_s": (sum(r["cpu_s_per_motion_s"] * r["motion_s"] for r in rows)
+                               / total_motion if total_motion else None),
+        "load_avg_1min": {"start": load_start, "end": os.getloadavg()[0]},
+        "max_seconds": max_seconds, "options": tracker_options,
         "clips": rows, "skipped": skipped,
     }

@@ -24,6 +24,16 @@ def _load_clip(spec: str):
             raise typer.BadParameter(f"unknown synthetic clip {name!r}; choose from "
                                      f"{', '.join(SYNTHETIC_CLIPS)}")
         return SYNTHETIC_CLIPS[name]()
+    if spec.lower().endswith(".bvh"):
+        from freemotion.motion.bvh import read_bvh
+        from freemotion.motion.retarget import retarget
+
+        try:
+            clip = retarget(read_bvh(spec))
+        except (OSError, ValueError) as e:
+            raise typer.BadParameter(f"cannot import {spec}: {e}") from None
+        clip.meta.setdefault("name", Path(spec).stem)
+        return clip
     try:
         return Clip.load(spec)
     except ClipError as e:
@@ -43,10 +53,19 @@ def _write_bvh(clip, path: Path) -> bool:
     return True
 
 
+def _track(tracker, clip, scene, progress):
+    """``tracker.track`` with a per-window progress callback when the tracker takes one."""
+    import inspect
+
+    if "progress" in inspect.signature(tracker.track).parameters:
+        return tracker.track(clip, scene, progress=progress)
+    return tracker.track(clip, scene)
+
+
 def register(app: typer.Typer, *, bench_app: typer.Typer, eval_app: typer.Typer) -> None:
     @app.command()
     def track(
-        clip: str = typer.Argument(..., help="Clip file (.npz) or synthetic:NAME "
+        clip: str = typer.Argument(..., help="Clip file (.npz, .bvh) or synthetic:NAME "
                                              "(standing, weight_shift, stepping_in_place, squat)."),
         tracker: str = typer.Option("sampling", help="Tracker: sampling, pd, controlvae."),
         scene: Optional[str] = typer.Option(None, help="Scene file (JSON/YAML) or a type name."),
@@ -54,10 +73,16 @@ def register(app: typer.Typer, *, bench_app: typer.Typer, eval_app: typer.Typer)
         samples: Optional[int] = typer.Option(None, help="Sampling tracker: samples per window."),
         horizon: Optional[float] = typer.Option(None, help="Sampling tracker: horizon (s)."),
         noise: Optional[float] = typer.Option(None, help="Sampling tracker: knot noise (rad)."),
+        iterations: Optional[int] = typer.Option(None, help="Sampling tracker: CEM iterations."),
         seed: Optional[int] = typer.Option(None, help="Sampling tracker: random seed."),
+        video: bool = typer.Option(True, "--video/--no-video",
+                                   help="Write tracking.mp4 (reference left, simulation right)."),
+        video_size: int = typer.Option(384, min=16, max=2048,
+                                       help="Video: pixels per side of each half."),
         as_json: bool = typer.Option(False, "--json", help="Print the metrics as JSON."),
     ) -> None:
-        """Track a clip in the simulation; write motion.npz, motion.bvh and metrics.json."""
+        """Track a clip in the simulation; write motion.npz, motion.bvh, tracking.mp4 (reference
+        left, simulation right) and metrics.json."""
         from freemotion.physics.metrics import clip_metrics
         from freemotion.physics.scene import Scene, SceneError
         from freemotion.physics.tracker import TrackerError, make_tracker
@@ -68,26 +93,44 @@ def register(app: typer.Typer, *, bench_app: typer.Typer, eval_app: typer.Typer)
         except SceneError as e:
             raise typer.BadParameter(str(e)) from None
         opts = {k: v for k, v in dict(samples=samples, horizon=horizon, noise=noise,
-                                      seed=seed).items() if v is not None}
+                                      iterations=iterations, seed=seed).items() if v is not None}
         try:
             trk = make_tracker(tracker, **opts) if tracker == "sampling" else make_tracker(tracker)
         except TrackerError as e:
             raise typer.BadParameter(str(e)) from None
-        with err.status(f"tracking {ref.duration:.1f} s with {tracker} …"):
-            res = trk.track(ref, sc)
+        except ValueError as e:
+            raise typer.BadParameter(str(e)) from None
+        from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
+        from rich.progress import TimeElapsedColumn, TimeRemainingColumn
+
+        columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
+                   TimeElapsedColumn(), TimeRemainingColumn())
+        with Progress(*columns, console=err, transient=True) as prog:
+            task = prog.add_task(f"tracking {ref.duration:.1f} s ({tracker})", total=None)
+            res = _track(trk, ref, sc, lambda done, total: prog.update(task, completed=done,
+                                                                        total=total))
         out.mkdir(parents=True, exist_ok=True)
         res.clip.save(out / "motion.npz")
         notes = []
         if not _write_bvh(res.clip, out / "motion.bvh"):
             notes.append("motion.bvh not written: the BVH exporter (freemotion.motion) is not "
-                         "available yet")
-        # TODO: side-by-side video of reference and simulation once freemotion.render is on main.
-        notes.append("video not written: the renderer (freemotion.render) is not available yet")
+                         "available")
+        video_path = None
+        if video:
+            from freemotion.physics.video import export_side_by_side
+
+            n = ref.num_frames
+            with Progress(*columns, console=err, transient=True) as prog:
+                task = prog.add_task("rendering tracking.mp4", total=n)
+                video_path = export_side_by_side(ref, res.clip, out / "tracking.mp4",
+                                                 parts=sc.parts(), width=video_size,
+                                                 height=video_size,
+                                                 on_frame=lambda: prog.advance(task))
         metrics = clip_metrics(ref, res.clip)
         metrics.update(success=bool(res.success and metrics["success"]), tracker=tracker,
                        reason=res.reason, wall_s=res.wall_s, motion_s=res.motion_s,
                        wall_s_per_motion_s=res.wall_s_per_motion_s, scene=sc.to_dict(),
-                       notes=notes)
+                       video=video_path.name if video_path else None, notes=notes)
         (out / "metrics.json").write_text(json.dumps(metrics, indent=2))
         if as_json:
             typer.echo(json.dumps(metrics))
@@ -114,6 +157,8 @@ def register(app: typer.Typer, *, bench_app: typer.Typer, eval_app: typer.Typer)
         clips: Optional[str] = typer.Option(None, help="Comma-separated clip names (CMU names "
                                                        "like 02_02, synthetic names)."),
         max_seconds: Optional[float] = typer.Option(None, help="Cut every clip to this length."),
+        options: str = typer.Option("{}", help="Tracker options as a JSON object, e.g. "
+                                               '\'{"samples": 32, "iterations": 2}\'.'),
         as_json: bool = typer.Option(False, "--json"),
     ) -> None:
         """Track reference clips: success rate, MPJPE, wall seconds per motion second."""
@@ -121,11 +166,22 @@ def register(app: typer.Typer, *, bench_app: typer.Typer, eval_app: typer.Typer)
 
         from freemotion.physics.bench import bench_tracking
 
+        from freemotion.physics.tracker import TrackerError
+
         names = [c.strip() for c in clips.split(",")] if clips else None
+        try:
+            opts = json.loads(options)
+        except json.JSONDecodeError as e:
+            raise typer.BadParameter(f"--options is not JSON: {e}") from None
+        if not isinstance(opts, dict):
+            raise typer.BadParameter("--options must be a JSON object of tracker options")
         with Progress(console=err, transient=True) as prog:
             task = prog.add_task("tracking", total=None)
-            out = bench_tracking(tracker, names, max_seconds,
-                                 progress=lambda n: prog.update(task, description=n))
+            try:
+                out = bench_tracking(tracker, names, max_seconds,
+                                     progress=lambda n: prog.update(task, description=n), **opts)
+            except (TrackerError, TypeError, ValueError) as e:
+                raise typer.BadParameter(str(e)) from None
         typer.echo(json.dumps(out, indent=None if as_json else 2))
 
     @app.command("scene")

@@ -105,12 +105,15 @@ class Reference:
 
 
 Policy = Callable[[Simulation, int], np.ndarray]
+#: ``progress(windows_done, windows_total)``, called after every control window.
+Progress = Callable[[int, int], None]
 
 
 def run_tracking(ref: Reference, policy: Policy, *, stop_on_failure: bool = True,
-                 name: str = "", info: dict | None = None):
-    """Run ``policy(sim, window) -> (23, 3) targets`` over the reference; return a
-    :class:`~freemotion.physics.tracker.TrackResult`."""
+                 name: str = "", info: dict | None = None, progress: Progress | None = None):
+    """Run ``policy(sim, window) -> (23, 3) targets`` (held for the window) or ``(n_sub, 23, 3)``
+    (one per simulation step) over the reference; return a
+    :class:`~freemotion.physics.tracker.TrackResult`. ``progress`` is told after each window."""
     from freemotion.physics.tracker import TrackResult
 
     sim = ref.sim
@@ -132,11 +135,15 @@ def run_tracking(ref: Reference, policy: Policy, *, stop_on_failure: bool = True
     t0 = time.perf_counter()
     for w in range(ref.n_windows):
         try:
-            targets = policy(sim, w)
+            targets = np.asarray(policy(sim, w))
             if not np.all(np.isfinite(targets)):
                 raise SimulationDiverged("non-finite PD targets", time=d.time, frame=w)
-            sim.actuators.targets_to_ctrl(targets, d.ctrl)
+            per_step = targets.ndim == 3
+            if not per_step:
+                sim.actuators.targets_to_ctrl(targets, d.ctrl)
             for k in range(ref.n_sub):
+                if per_step:
+                    sim.actuators.targets_to_ctrl(targets[k], d.ctrl)
                 mujoco.mj_step(m, d)
                 qpos[w * ref.n_sub + k + 1] = d.qpos
             why = divergence_reason(d)
@@ -156,6 +163,8 @@ def run_tracking(ref: Reference, policy: Policy, *, stop_on_failure: bool = True
             done_step = s
             break
         sim.control_step += 1
+        if progress is not None:
+            progress(w + 1, ref.n_windows)
     wall = time.perf_counter() - t0
     frames = np.flatnonzero(ref.frame_steps <= done_step)
     lay = sim.layout

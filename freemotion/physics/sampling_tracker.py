@@ -20,29 +20,53 @@ only (there is no residual root assistance, optional or not).
 from __future__ import annotations
 
 import os
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 
 import mujoco
 import numpy as np
 from mujoco import rollout as mj_rollout
 
+from freemotion.body.skeleton import SKELETON
 from freemotion.motion.clip import Clip
-from freemotion.physics.reference import Reference, run_tracking
+from freemotion.physics.feedforward import feedforward_at_steps, flight_steps
+from freemotion.physics.reference import Progress, Reference, run_tracking
 from freemotion.physics.scene import Scene
 from freemotion.physics.sim import Simulation
 from freemotion.physics.tracker import TrackResult
 
 
+#: Knot-noise scale per joint (times ``SamplingConfig.noise``): the legs and the lower trunk carry
+#: balance; arms matter less; wrists, fingers, toes and the head hardly at all.
+NOISE_SCALE: dict[str, float] = {
+    "hip": 1.0, "knee": 1.0, "ankle": 1.0, "spine": 0.7, "chest": 0.5, "upper_chest": 0.3,
+    "toes": 0.2, "neck": 0.2, "head": 0.1, "collar": 0.1, "shoulder": 0.3, "elbow": 0.2,
+    "wrist": 0.05, "fingers": 0.0,
+}
+#: Joints (skeleton names) whose world positions the feet cost compares.
+FEET = ("left_ankle", "right_ankle", "left_toes", "right_toes")
+
+
+def noise_scale() -> np.ndarray:
+    """(23, 3) per-hinge noise scale from :data:`NOISE_SCALE` (rows: joints 1..23)."""
+    out = np.empty((len(SKELETON.joints) - 1, 3))
+    for i, j in enumerate(SKELETON.joints[1:]):
+        key = j.name.removeprefix("left_").removeprefix("right_")
+        out[i] = NOISE_SCALE[key]
+    return out
+
+
 @dataclass(frozen=True)
 class CostWeights:
-    """Weights of the per-step tracking cost terms (each term in metres or radians)."""
+    """Weights of the per-step tracking cost terms (each term in metres, radians or m/s)."""
 
     body_pos: float = 1.0  # mean world body-position error (m)
     body_local: float = 1.0  # mean root-relative body-position error (m)
+    root_pos: float = 0.0  # |pelvis world position error| (m)
     root_height: float = 2.0  # |pelvis height error| (m)
     root_rot: float = 0.3  # pelvis orientation error angle (rad)
     joints: float = 0.1  # mean |hinge angle error| (rad)
     root_vel: float = 0.05  # |pelvis linear velocity error| (m/s)
+    feet: float = 0.0  # mean world error of the ankles and toes (m)
     fall: float = 10.0  # added per step when the mean body error exceeds 0.35 m
 
 
@@ -53,9 +77,17 @@ class SamplingConfig:
     samples: int = 48
     horizon: float = 0.5  # s: long enough to see a slow topple coming
     knots: int = 2
-    noise: float = 0.02  # rad, std of the knot perturbations (0.1 rad on 69 hinges is mostly
-    #                      harmful noise: the plain reference then wins every window and the
-    #                      character topples as under plain PD)
+    noise: float = 0.02  # rad, std of the knot perturbations at the legs (times NOISE_SCALE)
+    per_joint_noise: bool = False  # scale the noise per joint (NOISE_SCALE) or use it flat
+    iterations: int = 1  # CEM iterations per window (1: plain predictive sampling)
+    elites: int = 8  # CEM: best plans (at most samples) whose knots give the next mean and std
+    boost_iterations: int = 0  # extra CEM iterations in windows that start off the reference …
+    boost_error: float = 0.08  # … by more than this mean body error (m), or ahead of a flight
+    feedforward: float = 0.0  # scale of the inverse-dynamics target offsets (0: off, 1: full)
+    per_step: bool = False  # PD targets follow the reference at every simulation step (else held
+    #                          per window at the window's end)
+    lead: float = 0.0  # s: with per_step, targets are the reference this far ahead
+    decay: float = 1.0  # warm start: the shifted previous best residual times this
     temperature: float = 0.0  # 0: commit the best plan; > 0: softmax weights exp(-cost/T/min)
     threads: int = 0  # 0: all CPU cores
     seed: int = 0
@@ -71,20 +103,27 @@ class SamplingTracker:
                  **overrides):
         cfg = config or SamplingConfig()
         if overrides:
-            cfg = SamplingConfig(**{**asdict(cfg), "weights": cfg.weights, **overrides})
-        if cfg.samples < 2 or cfg.knots < 1 or cfg.horizon <= 0 or cfg.noise < 0:
-            raise ValueError(f"bad sampling config {cfg}: need samples >= 2, knots >= 1, "
-                             "horizon > 0, noise >= 0")
+            w = overrides.pop("weights", cfg.weights)
+            if isinstance(w, dict):
+                w = replace(cfg.weights, **w)
+            cfg = replace(cfg, weights=w, **overrides)
+        if (cfg.samples < 3 or cfg.knots < 1 or cfg.horizon <= 0 or cfg.noise < 0
+                or cfg.iterations < 1 or cfg.elites < 1):
+            raise ValueError(f"bad sampling config {cfg}: need samples >= 3, knots >= 1, "
+                             "horizon > 0, noise >= 0, iterations >= 1, elites >= 1")
         self.config = cfg
         self.stop_on_failure = stop_on_failure
 
-    def track(self, clip: Clip, scene: Scene | None = None) -> TrackResult:
+    def track(self, clip: Clip, scene: Scene | None = None, *,
+              progress: Progress | None = None) -> TrackResult:
+        """Track ``clip`` in ``scene`` (default flat); ``progress(done, total)`` per window."""
         scene = scene if scene is not None else Scene.flat()
         ref = Reference(clip, scene)
         planner = _Planner(ref, self.config)
         try:
             result = run_tracking(ref, planner.plan, stop_on_failure=self.stop_on_failure,
-                                  name=self.name, info={"config": _jsonable(asdict(self.config))})
+                                  name=self.name, info={"config": _jsonable(asdict(self.config))},
+                                  progress=progress)
         finally:
             planner.close()
         result.info["rollout_steps"] = planner.rollout_steps
@@ -110,9 +149,19 @@ class _Planner:
         self.sensor_idx = sim.sensor_pos[:, None] + np.arange(3)[None, :]
         self.hinge = sim.layout.hinge_qpos.ravel()
         self.root = sim.layout.root_qpos
+        self.feet = np.array([SKELETON.index[n] for n in FEET])
+        self.std = cfg.noise * (noise_scale() if cfg.per_joint_noise else np.ones((23, 3)))
+        self.offsets = (cfg.feedforward * feedforward_at_steps(ref) if cfg.feedforward
+                        else None)
+        self.flight = flight_steps(ref) if cfg.boost_iterations > 0 else None
+        if cfg.per_step:
+            n = len(ref.angles)
+            ahead = np.minimum(np.arange(n) + int(round(cfg.lead / ref.dt)), n - 1)
+            self.step_targets = ref.angles[ahead] + (self.offsets if self.offsets is not None
+                                                     else 0.0)
         self.rollout_steps = 0
         self._state = np.empty(mujoco.mj_stateSize(m, self.spec))
-        # Knot interpolation matrix: windows x knots.
+        # Knot interpolation matrix: windows x knots (linear between knots).
         w = np.linspace(0.0, 1.0, self.n_win)
         k = np.linspace(0.0, 1.0, cfg.knots) if cfg.knots > 1 else np.zeros(1)
         self.interp = np.clip(1.0 - np.abs(w[:, None] - k[None, :]) * max(cfg.knots - 1, 1), 0, 1)
@@ -123,33 +172,81 @@ class _Planner:
     def close(self) -> None:
         self.datas.clear()
 
+    def nominal_targets(self, window: int, count: int) -> np.ndarray:
+        """(count, 23, 3) reference targets of windows ``window …`` plus the feed-forward
+        offsets at each window's middle."""
+        t = self.ref.window_targets(window, count)
+        if self.offsets is not None:
+            n = self.ref.n_sub
+            mids = np.minimum((window + np.arange(count)) * n + n // 2, len(self.offsets) - 1)
+            t = t + self.offsets[mids]
+        return t
+
     def plan(self, sim: Simulation, window: int) -> np.ndarray:
         cfg, ref, m = self.cfg, self.ref, self.model
-        K = cfg.samples
-        nominal = np.concatenate([self.residual[1:], self.residual[-1:]], axis=0)
-        res = np.repeat(nominal[None], K, axis=0)
-        res[1] = 0.0
-        if cfg.noise > 0 and K > 2:
-            knots = self.rng.normal(0.0, cfg.noise, (K - 2, cfg.knots, 23 * 3))
-            res[2:] += np.einsum("wk,bkj->bwj", self.interp, knots).reshape(K - 2, self.n_win, 23, 3)
-        targets = ref.window_targets(window, self.n_win)[None] + res  # K, W, 23, 3
-        ctrl = np.zeros((K, self.n_win, m.nu))
-        sim.actuators.targets_to_ctrl(targets, ctrl)
-        ctrl = np.repeat(ctrl, ref.n_sub, axis=1)  # K, S, nu
+        K, W = cfg.samples, self.n_win
+        nominal = cfg.decay * np.concatenate([self.residual[1:], self.residual[-1:]], axis=0)
+        if cfg.per_step:
+            s0 = window * ref.n_sub
+            idx = np.minimum(s0 + np.arange(self.n_steps), len(self.step_targets) - 1)
+            base = self.step_targets[idx]  # S, 23, 3
+        else:
+            base = self.nominal_targets(window, W)
         mujoco.mj_getState(m, sim.data, self._state, self.spec)
+        mean = np.zeros((cfg.knots, 23, 3))
+        std = np.broadcast_to(self.std, (cfg.knots, 23, 3))
+        best_cost, best_res = np.inf, nominal
+        n_it = cfg.iterations + self._boost(sim, window)
+        for it in range(n_it):
+            knots = mean[None] + std[None] * self.rng.standard_normal((K, cfg.knots, 23, 3))
+            if it == 0:
+                knots[0] = 0.0
+            res = nominal[None] + np.einsum("wk,bkij->bwij", self.interp, knots)
+            if it == 0:
+                res[1] = 0.0  # the plain reference (and feed-forward) plan
+            cost = self._rollout_cost(base[None], res, window)
+            order = np.argsort(cost)
+            if cost[order[0]] < best_cost:
+                best_cost, best_res = float(cost[order[0]]), res[order[0]]
+                if cfg.temperature > 0:
+                    c = cost - cost.min()
+                    wts = np.exp(-c / (cfg.temperature * max(float(np.median(c)), 1e-9)))
+                    best_res = np.einsum("b,bwij->wij", wts / wts.sum(), res)
+            if it + 1 < n_it:
+                elite = knots[order[:min(cfg.elites, K)]]
+                mean = elite.mean(axis=0)
+                std = np.maximum(elite.std(axis=0), 0.1 * self.std)
+        self.residual = best_res
+        if cfg.per_step:
+            return base[:ref.n_sub] + best_res[0]
+        return base[0] + best_res[0]
+
+    def _boost(self, sim: Simulation, window: int) -> int:
+        """Extra CEM iterations for this window (see ``SamplingConfig.boost_iterations``)."""
+        cfg, ref = self.cfg, self.ref
+        if cfg.boost_iterations <= 0:
+            return 0
+        s = window * ref.n_sub
+        err = float(np.linalg.norm(sim.data.xpos[sim.layout.body_ids] - ref.body_pos[s],
+                                   axis=1).mean())
+        flight = self.flight is not None and bool(self.flight[s:s + self.n_steps].any())
+        return cfg.boost_iterations if (err > cfg.boost_error or flight) else 0
+
+    def _rollout_cost(self, base: np.ndarray, res: np.ndarray, window: int) -> np.ndarray:
+        """Cost of plans ``base`` (1, W or S, 23, 3) + ``res`` (K, W, 23, 3)."""
+        ref, m = self.ref, self.model
+        K = res.shape[0]
+        if base.shape[1] == self.n_win:
+            ctrl = np.zeros((K, self.n_win, m.nu))
+            ref.sim.actuators.targets_to_ctrl(base + res, ctrl)
+            ctrl = np.repeat(ctrl, ref.n_sub, axis=1)  # K, S, nu
+        else:
+            ctrl = np.zeros((K, self.n_steps, m.nu))
+            ref.sim.actuators.targets_to_ctrl(base + np.repeat(res, ref.n_sub, axis=1), ctrl)
         state, sens = mj_rollout.rollout(m, self.datas, self._state[None], ctrl,
                                          persistent_pool=True)
         self.rollout_steps += K * self.n_steps
-        cost = self._cost(state, sens, window * ref.n_sub)
-        if cfg.temperature > 0:
-            c = cost - cost.min()
-            wts = np.exp(-c / (cfg.temperature * max(float(np.median(c)), 1e-9)))
-            wts /= wts.sum()
-            best_res = np.einsum("b,bwij->wij", wts, res)
-        else:
-            best_res = res[int(np.argmin(cost))]
-        self.residual = best_res
-        return ref.window_targets(window, 1)[0] + best_res[0]
+        return self._cost(state, sens, window * ref.n_sub)
 
     def _cost(self, state: np.ndarray, sens: np.ndarray, step0: int) -> np.ndarray:
         ref, wts, m = self.ref, self.cfg.weights, self.model
@@ -159,18 +256,20 @@ class _Planner:
         qvel = state[:, :, self.qvel_at:self.qvel_at + m.nv]
         pos = sens[:, :, self.sensor_idx]  # K, S, 24, 3
         rpos = ref.body_pos[steps][None]
-        d_world = np.linalg.norm(pos - rpos, axis=-1).mean(-1)
+        err = np.linalg.norm(pos - rpos, axis=-1)  # K, S, 24
+        d_world = err.mean(-1)
         d_local = np.linalg.norm((pos - pos[:, :, :1]) - (rpos - rpos[:, :, :1]), axis=-1).mean(-1)
         r = self.root
-        dh = np.abs(qpos[:, :, r + 2] - ref.qpos[steps][None, :, r + 2])
-        dot = np.abs(np.sum(qpos[:, :, r + 3:r + 7] * ref.qpos[steps][None, :, r + 3:r + 7], -1))
+        rq = ref.qpos[steps][None]
+        dh = np.abs(qpos[:, :, r + 2] - rq[:, :, r + 2])
+        dot = np.abs(np.sum(qpos[:, :, r + 3:r + 7] * rq[:, :, r + 3:r + 7], -1))
         drot = 2.0 * np.arccos(np.clip(dot, 0.0, 1.0))
-        dj = np.abs(qpos[:, :, self.hinge] - ref.qpos[steps][None][:, :, self.hinge]).mean(-1)
+        dj = np.abs(qpos[:, :, self.hinge] - rq[:, :, self.hinge]).mean(-1)
         rd = ref.sim.layout.root_dof
         dv = np.linalg.norm(qvel[:, :, rd:rd + 3] - ref.qvel[steps][None, :, rd:rd + 3], axis=-1)
-        c = (wts.body_pos * d_world + wts.body_local * d_local + wts.root_height * dh
-             + wts.root_rot * drot + wts.joints * dj + wts.root_vel * dv
-             + wts.fall * (d_world > 0.35))
+        c = (wts.body_pos * d_world + wts.body_local * d_local + wts.root_pos * err[:, :, 0]
+             + wts.root_height * dh + wts.root_rot * drot + wts.joints * dj + wts.root_vel * dv
+             + wts.feet * err[:, :, self.feet].mean(-1) + wts.fall * (d_world > 0.35))
         total = c.mean(axis=1)
         return np.where(np.isfinite(total), total, np.inf)
 

@@ -85,12 +85,13 @@ class PDTracker:
     def __init__(self, stop_on_failure: bool = True):
         self.stop_on_failure = stop_on_failure
 
-    def track(self, clip: Clip, scene: Scene) -> TrackResult:
+    def track(self, clip: Clip, scene: Scene, *, progress=None) -> TrackResult:
         from freemotion.physics.reference import Reference, run_tracking
 
         ref = Reference(clip, scene)
         return run_tracking(ref, lambda sim, step: ref.window_targets(step, 1)[0],
-                            stop_on_failure=self.stop_on_failure, name=self.name)
+                            stop_on_failure=self.stop_on_failure, name=self.name,
+                            progress=progress)
 
 
 __all__ = ["PDTracker", "TRACKERS", "TrackResult", "Tracker", "TrackerError", "make_tracker",

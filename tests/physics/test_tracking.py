@@ -64,15 +64,65 @@ def test_registry():
         make_tracker("nope")
 
 
-def test_track_cli_writes_outputs(tmp_path):
+def test_track_cli_writes_all_outputs(tmp_path):
     from freemotion.cli import app
+    from freemotion.motion.clip import Clip
+    from freemotion.physics.synthetic import standing
 
+    src = tmp_path / "short.npz"
+    standing().slice(0, 8).save(src)
     out = tmp_path / "run"
-    res = CliRunner().invoke(app, ["track", "synthetic:standing", "--tracker", "sampling",
-                                   "--samples", "4", "--out", str(out), "--json"])
+    res = CliRunner().invoke(app, ["track", str(src), "--tracker", "sampling", "--samples", "4",
+                                   "--video-size", "32", "--scene", "flat", "--out", str(out),
+                                   "--json"])
     assert res.exit_code == 0, res.output
     metrics = json.loads((out / "metrics.json").read_text())
-    for key in ("success", "mpjpe_mm", "mpjpe_local_mm", "accel_error"):
-        assert key in metrics
+    for key in ("success", "mpjpe_mm", "mpjpe_local_mm", "accel_error", "penetration_mm",
+                "float_mm", "skating_mm", "skating_ratio", "jitter"):
+        assert key in metrics, key
     assert metrics["success"]
-    assert (out / "motion.npz").exists()
+    tracked = Clip.load(out / "motion.npz")
+    assert tracked.num_frames == 8
+    assert (out / "motion.bvh").read_text().startswith("HIERARCHY")
+    video = out / metrics["video"]
+    assert video.exists() and video.stat().st_size > 0
+    if video.suffix == ".mp4":
+        import imageio.v2 as imageio
+
+        reader = imageio.get_reader(str(video))
+        assert reader.count_frames() == 8
+        first = reader.get_data(0)
+        reader.close()
+        assert first.shape[1] >= 2 * first.shape[0]  # two halves side by side
+
+
+def test_side_by_side_frames_show_both_clips():
+    from freemotion.physics.synthetic import squat
+    from freemotion.physics.video import GAP_PX, side_by_side_frames
+
+    ref = squat()
+    frames = list(side_by_side_frames(ref, ref.slice(0, 1), width=48, height=40, max_frames=30))
+    assert len(frames) == 30 and frames[0].shape == (40, 2 * 48 + GAP_PX, 3)
+    last = frames[-1].astype(int)
+    # The reference squats, the one-frame "tracked" clip holds its first frame: halves differ.
+    assert np.abs(last[:, :48] - last[:, -48:]).mean() > 1.0
+    assert np.abs(frames[0][:, :48].astype(int) - frames[0][:, -48:]).mean() < 1.0
+
+
+def test_feedforward_offsets_hold_a_standing_pose_better_than_plain_pd():
+    from freemotion.physics.feedforward import feedforward_at_steps, reference_torques
+    from freemotion.physics.reference import Reference, run_tracking
+    from freemotion.physics.synthetic import squat
+
+    clip = squat()
+    ref = Reference(clip, Scene.flat())
+    tau, _, contacts = reference_torques(ref.sim, clip)
+    assert contacts.all()  # both feet stay down in a squat
+    assert np.all(np.isfinite(tau)) and np.abs(tau).max() > 10.0  # the legs carry the body
+    off = feedforward_at_steps(ref)
+    errs = []
+    for scale in (0.0, 1.0):
+        res = run_tracking(ref, lambda sim, w: ref.window_targets(w, 1)[0]
+                           + scale * off[w * ref.n_sub + ref.n_sub // 2], stop_on_failure=False)
+        errs.append(tracking_metrics(clip, res.clip)["mpjpe_mm"])
+    assert errs[1] < errs[0]
