@@ -50,6 +50,13 @@ IMPRATIO = 10.0
 #: 0.05 elsewhere keep 120 Hz stable (240 Hz with the MJCF value is stable too, at twice the cost).
 ARMATURE = 0.05
 FOOT_ARMATURE = 0.1
+#: Names of the centre-of-mass position and velocity sensors.
+COM_SENSOR = "com_pos"
+COM_VEL_SENSOR = "com_vel"
+#: PD targets may lie this far (rad) outside each hinge's range: the joint limit still holds, but
+#: near a limit the PD can push as hard as in mid-range (a knee that straightens at take-off
+#: needs its target beyond straight to overcome its own damping; clipped to the range it cannot).
+CTRL_MARGIN = 0.5
 
 
 def substeps(timestep: float = SIM_TIMESTEP, control_hz: float = CONTROL_HZ) -> int:
@@ -92,9 +99,14 @@ def _overlap_pairs(skeleton: Skeleton, margin: float) -> tuple[tuple[str, str], 
 
 
 def sensor_xml(skeleton: Skeleton = SKELETON) -> str:
-    """``<sensor>`` block: one world ``framepos`` per joint site, in skeleton order."""
+    """``<sensor>`` block: one world ``framepos`` per joint site, in skeleton order, then the
+    whole body's centre of mass (``subtreecom`` of the root, m) and its velocity
+    (``subtreelinvel``, m/s)."""
     rows = "".join(f'<framepos name="pos_{n}" objtype="site" objname="{n}"/>'
                    for n in skeleton.names)
+    root = skeleton.names[0]
+    rows += (f'<subtreecom name="{COM_SENSOR}" body="{root}"/>'
+             f'<subtreelinvel name="{COM_VEL_SENSOR}" body="{root}"/>')
     return f"<sensor>{rows}</sensor>"
 
 
@@ -123,6 +135,8 @@ def build_model(scene_parts: ModelParts | None = None, *, timestep: float = SIM_
         for axis in j.hinge_order:
             dof = model.joint(f"{j.name}_{axis}").dofadr[0]
             model.dof_armature[dof] = max(model.dof_armature[dof], arm)
+    model.actuator_ctrlrange[:, 0] -= CTRL_MARGIN
+    model.actuator_ctrlrange[:, 1] += CTRL_MARGIN
     return model
 
 

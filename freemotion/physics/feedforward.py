@@ -13,10 +13,11 @@ knee buckles, the trunk lags), and the error is what drives it.
 finite-difference velocities and accelerations (clip frame rate, central differences): that gives
 the generalised forces of the free-floating body, including a wrench on the root (6 DoF) that
 only the ground can supply. When a foot of the reference is on the ground (its lowest geometry
-within :data:`CONTACT_HEIGHT` of the ground), the root wrench is distributed over point forces
-at the four corners of each contact foot's sole (heel and toe tip, ± :data:`SOLE_HALF_WIDTH`
-sideways; least-norm solution of ``J_cᵀ λ = f_root`` on the root rows) and the leg joints get the
-torques that carry them: ``τ = f_hinge − J_c,hingeᵀ λ``. In the air the root
+within :data:`CONTACT_HEIGHT` of the ground and its ankle slower than :data:`CONTACT_SPEED`), the
+root wrench is distributed over 6-D wrenches (force and moment) at the contact feet's ankle bodies
+(least-norm solution of ``J_cᵀ λ = f_root`` on the root rows) and the leg joints get the torques
+that carry them: ``τ = f_hinge − J_c,hingeᵀ λ``. (Point forces at the four sole corners instead of
+ankle wrenches were tried: no better on the CMU clips.) In the air the root
 wrench is simply left out (a physical reference has none there). Offsets are clipped to
 :data:`MAX_OFFSET` (rad) and the torques to each actuator's force range.
 """
@@ -38,14 +39,8 @@ CONTACT_HEIGHT = 0.07
 CONTACT_SPEED = 0.5
 #: Largest feed-forward target offset (rad).
 MAX_OFFSET = 0.5
-#: Bodies of each foot, and the (site, body) pairs of its sole's heel and toe tip.
+#: Bodies of each foot (the contact wrench acts on the first one).
 FOOT_BODIES = (("left_ankle", "left_toes"), ("right_ankle", "right_toes"))
-SOLE_POINTS = ((("left_heel", "left_ankle"), ("left_toes_tip", "left_toes")),
-               (("right_heel", "right_ankle"), ("right_toes_tip", "right_toes")))
-import os
-WRENCH_6D = os.environ.get("FM_FF_6D") == "1"
-#: Half width of the sole for the contact points (m).
-SOLE_HALF_WIDTH = 0.04
 
 
 def pd_gains(sim: Simulation) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -99,7 +94,7 @@ def reference_torques(sim: Simulation, clip: Clip, scene=None) -> tuple[np.ndarr
     m.opt.disableflags = saved | int(mujoco.mjtDisableBit.mjDSBL_CONSTRAINT)
     try:
         jacp = np.zeros((3, m.nv))
-        sole = [[(m.site(a).id, m.body(b).id) for a, b in side] for side in SOLE_POINTS]
+        jacr = np.zeros((3, m.nv))
         for i in range(T):
             d.qpos[:], d.qvel[:], d.qacc[:] = qpos[i], qvel[i], qacc[i]
             mujoco.mj_inverse(m, d)
@@ -110,21 +105,10 @@ def reference_torques(sim: Simulation, clip: Clip, scene=None) -> tuple[np.ndarr
                 if (lowest_geom_point(m, d, geoms) - ground < CONTACT_HEIGHT
                         and speed[i, k] < CONTACT_SPEED):
                     contacts[i, k] = True
-                    if WRENCH_6D:
-                        jacr = np.zeros((3, m.nv))
-                        mujoco.mj_jacBody(m, d, jacp, jacr, foot_ids[k][0])
-                        jac.append(np.vstack([jacp, jacr]).copy())
-                        continue
-                    (heel, hb), (toe, tb) = sole[k]
-                    along = d.site_xpos[toe] - d.site_xpos[heel]
-                    side = np.array([-along[1], along[0], 0.0])
-                    side *= SOLE_HALF_WIDTH / max(float(np.linalg.norm(side)), 1e-9)
-                    for site, body in ((heel, hb), (toe, tb)):
-                        for sgn in (1.0, -1.0):
-                            mujoco.mj_jac(m, d, jacp, None, d.site_xpos[site] + sgn * side, body)
-                            jac.append(jacp.copy())
+                    mujoco.mj_jacBody(m, d, jacp, jacr, foot_ids[k][0])
+                    jac.append(np.vstack([jacp, jacr]))
             if jac:
-                J = np.vstack(jac)  # 3 points x nv
+                J = np.vstack(jac)  # 6 contacts x nv
                 lam = np.linalg.lstsq(J[:, root].T, f[root], rcond=None)[0]
                 f = f - J.T @ lam
             tau[i] = f[hinge]

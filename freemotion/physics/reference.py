@@ -1,7 +1,8 @@
 """A reference clip resampled at the simulation rate, and the tracking loop trackers share.
 
 :class:`Reference` holds, for every simulation step ``s`` (time ``s * timestep``), the
-reference ``qpos``/``qvel`` and the 24 body positions, so costs compare like with like. The
+reference ``qpos``/``qvel``, the 24 body positions and the centre of mass (position and velocity),
+so costs compare like with like. The
 control window ``w`` covers steps ``w * n .. (w + 1) * n`` (``n`` = substeps per control step);
 its nominal PD targets are the reference hinge angles at the window's end.
 
@@ -75,10 +76,15 @@ class Reference:
         self.qvel[min(self.n_steps, total):] = 0.0 if self.n_steps < total else self.qvel[total]
         data = mujoco.MjData(m)
         self.body_pos = np.empty((total + 1, len(lay.body_ids), 3))
+        self.com = np.empty((total + 1, 3))
+        root = int(lay.body_ids[0])
         for s in range(total + 1):
             data.qpos[:] = self.qpos[s]
             mujoco.mj_kinematics(m, data)
+            mujoco.mj_comPos(m, data)
             self.body_pos[s] = data.xpos[lay.body_ids]
+            self.com[s] = data.subtree_com[root]
+        self.com_vel = np.gradient(self.com, self.dt, axis=0) if total else np.zeros_like(self.com)
         # Sim step of each reference frame.
         self.frame_steps = np.minimum(np.round(np.arange(clip.num_frames) / clip.fps / self.dt)
                                       .astype(int), total)

@@ -1,17 +1,22 @@
-"""Training-free tracking of any clip by predictive sampling (SAMCON / MuJoCo-MPC spirit).
+"""Training-free tracking of any clip by sampling-based MPC (SAMCON / MuJoCo-MPC / CEM spirit).
 
 At every control window (20 Hz) the tracker
 
 1. builds a nominal plan over ``horizon`` seconds: the reference hinge angles at each window's end
-   plus a residual, warm-started from the previous window's best residual shifted by one window;
-2. samples ``samples`` plans: the nominal one, the plain reference (residual 0) and the nominal
-   plus Gaussian noise (``noise`` rad) on ``knots`` knots, linearly interpolated across windows;
+   plus the feed-forward offsets of :mod:`freemotion.physics.feedforward` (inverse dynamics of
+   the reference turned into PD target offsets) plus a residual, warm-started from the previous
+   window's best residual shifted by one window;
+2. samples plans: the nominal one, the plain reference + feed-forward (residual 0) and the
+   nominal plus Gaussian noise on ``knots`` knots (linear across windows), ``noise`` rad scaled
+   per joint (:data:`NOISE_SCALE`); with ``iterations`` > 1 it refines by CEM (new mean and std
+   from the ``elites`` best plans); windows that start off the reference or whose horizon holds
+   a flight phase of the reference get more samples and iterations (``boost_*``);
 3. rolls them all out from the current simulator state with ``mujoco.rollout`` (one ``MjData``
    per thread), PD targets held for each 1/20 s window;
 4. scores each rollout by tracking cost against the reference at every simulation step
-   (:class:`CostWeights`: world body positions, root-relative body positions, root height,
-   root orientation, hinge angles, root velocity) and commits the best plan's first window
-   (or, with ``temperature`` > 0, a softmax-weighted average of the plans).
+   (:class:`CostWeights`: world and root-relative body positions, pelvis position, height,
+   orientation and velocity, centre of mass and its velocity, feet, hinge angles) and commits
+   the best plan's first window (or, with ``temperature`` > 0, a softmax-weighted average).
 
 No force is ever applied to the root: the character is moved by its joint torques and contacts
 only (there is no residual root assistance, optional or not).
@@ -61,12 +66,14 @@ class CostWeights:
 
     body_pos: float = 1.0  # mean world body-position error (m)
     body_local: float = 1.0  # mean root-relative body-position error (m)
-    root_pos: float = 0.0  # |pelvis world position error| (m)
+    root_pos: float = 2.0  # |pelvis world position error| (m)
     root_height: float = 2.0  # |pelvis height error| (m)
     root_rot: float = 0.3  # pelvis orientation error angle (rad)
     joints: float = 0.1  # mean |hinge angle error| (rad)
-    root_vel: float = 0.05  # |pelvis linear velocity error| (m/s)
-    feet: float = 0.0  # mean world error of the ankles and toes (m)
+    root_vel: float = 0.3  # |pelvis linear velocity error| (m/s)
+    feet: float = 1.0  # mean world error of the ankles and toes (m)
+    com: float = 3.0  # |centre-of-mass position error| (m)
+    com_vel: float = 0.5  # |centre-of-mass velocity error| (m/s)
     fall: float = 10.0  # added per step when the mean body error exceeds 0.35 m
 
 
@@ -74,16 +81,17 @@ class CostWeights:
 class SamplingConfig:
     """Options of :class:`SamplingTracker` (defaults meet the benchmark targets on 2 cores)."""
 
-    samples: int = 48
+    samples: int = 32
     horizon: float = 0.5  # s: long enough to see a slow topple coming
     knots: int = 2
-    noise: float = 0.02  # rad, std of the knot perturbations at the legs (times NOISE_SCALE)
-    per_joint_noise: bool = False  # scale the noise per joint (NOISE_SCALE) or use it flat
-    iterations: int = 1  # CEM iterations per window (1: plain predictive sampling)
+    noise: float = 0.05  # rad, std of the knot perturbations at the legs (times NOISE_SCALE)
+    per_joint_noise: bool = True  # scale the noise per joint (NOISE_SCALE) or use it flat
+    iterations: int = 2  # CEM iterations per window (1: plain predictive sampling)
     elites: int = 8  # CEM: best plans (at most samples) whose knots give the next mean and std
-    boost_iterations: int = 0  # extra CEM iterations in windows that start off the reference …
+    boost_iterations: int = 1  # extra CEM iterations in windows that start off the reference …
     boost_error: float = 0.08  # … by more than this mean body error (m), or ahead of a flight
-    feedforward: float = 0.0  # scale of the inverse-dynamics target offsets (0: off, 1: full)
+    boost_samples: int = 64  # samples per iteration in those windows (0: ``samples``)
+    feedforward: float = 1.0  # scale of the inverse-dynamics target offsets (0: off, 1: full)
     per_step: bool = False  # PD targets follow the reference at every simulation step (else held
     #                          per window at the window's end)
     lead: float = 0.0  # s: with per_step, targets are the reference this far ahead
@@ -147,13 +155,15 @@ class _Planner:
         self.qpos_at = 1  # FULLPHYSICS = time, qpos, qvel, act, …
         self.qvel_at = 1 + m.nq
         self.sensor_idx = sim.sensor_pos[:, None] + np.arange(3)[None, :]
+        self.com_at, self.com_vel_at = sim.sensor_com, sim.sensor_com_vel
         self.hinge = sim.layout.hinge_qpos.ravel()
         self.root = sim.layout.root_qpos
         self.feet = np.array([SKELETON.index[n] for n in FEET])
         self.std = cfg.noise * (noise_scale() if cfg.per_joint_noise else np.ones((23, 3)))
         self.offsets = (cfg.feedforward * feedforward_at_steps(ref) if cfg.feedforward
                         else None)
-        self.flight = flight_steps(ref) if cfg.boost_iterations > 0 else None
+        self.flight = (flight_steps(ref) if cfg.boost_iterations > 0 or cfg.boost_samples > 0
+                       else None)
         if cfg.per_step:
             n = len(ref.angles)
             ahead = np.minimum(np.arange(n) + int(round(cfg.lead / ref.dt)), n - 1)
@@ -196,7 +206,10 @@ class _Planner:
         mean = np.zeros((cfg.knots, 23, 3))
         std = np.broadcast_to(self.std, (cfg.knots, 23, 3))
         best_cost, best_res = np.inf, nominal
-        n_it = cfg.iterations + self._boost(sim, window)
+        boost = self._boost(sim, window)
+        n_it = cfg.iterations + (cfg.boost_iterations if boost else 0)
+        if boost and cfg.boost_samples:
+            K = cfg.boost_samples
         for it in range(n_it):
             knots = mean[None] + std[None] * self.rng.standard_normal((K, cfg.knots, 23, 3))
             if it == 0:
@@ -221,16 +234,17 @@ class _Planner:
             return base[:ref.n_sub] + best_res[0]
         return base[0] + best_res[0]
 
-    def _boost(self, sim: Simulation, window: int) -> int:
-        """Extra CEM iterations for this window (see ``SamplingConfig.boost_iterations``)."""
+    def _boost(self, sim: Simulation, window: int) -> bool:
+        """Whether this window gets more search (``SamplingConfig.boost_*``): the character is
+        off the reference, or the reference leaves the ground within the horizon."""
         cfg, ref = self.cfg, self.ref
-        if cfg.boost_iterations <= 0:
-            return 0
+        if cfg.boost_iterations <= 0 and cfg.boost_samples <= 0:
+            return False
         s = window * ref.n_sub
         err = float(np.linalg.norm(sim.data.xpos[sim.layout.body_ids] - ref.body_pos[s],
                                    axis=1).mean())
         flight = self.flight is not None and bool(self.flight[s:s + self.n_steps].any())
-        return cfg.boost_iterations if (err > cfg.boost_error or flight) else 0
+        return err > cfg.boost_error or flight
 
     def _rollout_cost(self, base: np.ndarray, res: np.ndarray, window: int) -> np.ndarray:
         """Cost of plans ``base`` (1, W or S, 23, 3) + ``res`` (K, W, 23, 3)."""
@@ -267,7 +281,11 @@ class _Planner:
         dj = np.abs(qpos[:, :, self.hinge] - rq[:, :, self.hinge]).mean(-1)
         rd = ref.sim.layout.root_dof
         dv = np.linalg.norm(qvel[:, :, rd:rd + 3] - ref.qvel[steps][None, :, rd:rd + 3], axis=-1)
-        c = (wts.body_pos * d_world + wts.body_local * d_local + wts.root_pos * err[:, :, 0]
+        com = sens[:, :, self.com_at:self.com_at + 3]
+        com_v = sens[:, :, self.com_vel_at:self.com_vel_at + 3]
+        d_com = np.linalg.norm(com - ref.com[steps][None], axis=-1)
+        d_com_v = np.linalg.norm(com_v - ref.com_vel[steps][None], axis=-1)
+        c = (wts.com * d_com + wts.com_vel * d_com_v + wts.body_pos * d_world + wts.body_local * d_local + wts.root_pos * err[:, :, 0]
              + wts.root_height * dh + wts.root_rot * drot + wts.joints * dj + wts.root_vel * dv
              + wts.feet * err[:, :, self.feet].mean(-1) + wts.fall * (d_world > 0.35))
         total = c.mean(axis=1)

@@ -18,6 +18,8 @@ from freemotion.body.pose import Pose
 from freemotion.body.skeleton import SKELETON
 from freemotion.motion.clip import Clip
 from freemotion.physics.character import (
+    COM_SENSOR,
+    COM_VEL_SENSOR,
     CONTROL_HZ,
     SIM_TIMESTEP,
     ActuatorLayout,
@@ -131,6 +133,8 @@ class Simulation:
         self.control_dt = 1.0 / control_hz
         self.control_step = 0
         self.sensor_pos = np.array([self.model.sensor(f"pos_{n}").adr[0] for n in SKELETON.names])
+        self.sensor_com = int(self.model.sensor(COM_SENSOR).adr[0])
+        self.sensor_com_vel = int(self.model.sensor(COM_VEL_SENSOR).adr[0])
 
     # --- state in ------------------------------------------------------------------------
     def reset(self, pose: Pose | None = None) -> None:
