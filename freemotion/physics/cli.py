@@ -70,7 +70,8 @@ def register(app: typer.Typer, *, bench_app: typer.Typer, eval_app: typer.Typer)
         tracker: str = typer.Option("sampling", help="Tracker: sampling, pd, controlvae."),
         scene: Optional[str] = typer.Option(None, help="Scene file (JSON/YAML) or a type name."),
         out: Path = typer.Option(Path("track_out"), help="Output folder."),
-        samples: Optional[int] = typer.Option(None, help="Sampling tracker: samples per window."),
+        samples: Optional[int] = typer.Option(None, help="Sampling tracker: samples per CEM "
+                                                         "iteration (twice that in hard windows)."),
         horizon: Optional[float] = typer.Option(None, help="Sampling tracker: horizon (s)."),
         noise: Optional[float] = typer.Option(None, help="Sampling tracker: knot noise (rad)."),
         iterations: Optional[int] = typer.Option(None, help="Sampling tracker: CEM iterations."),
@@ -94,6 +95,8 @@ def register(app: typer.Typer, *, bench_app: typer.Typer, eval_app: typer.Typer)
             raise typer.BadParameter(str(e)) from None
         opts = {k: v for k, v in dict(samples=samples, horizon=horizon, noise=noise,
                                       iterations=iterations, seed=seed).items() if v is not None}
+        if samples is not None:
+            opts["boost_samples"] = 2 * samples  # hard windows get twice the samples
         try:
             trk = make_tracker(tracker, **opts) if tracker == "sampling" else make_tracker(tracker)
         except TrackerError as e:

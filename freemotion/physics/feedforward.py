@@ -138,10 +138,17 @@ def feedforward_at_steps(ref) -> np.ndarray:
     return out.reshape(len(times), 23, 3)
 
 
-def flight_steps(ref) -> np.ndarray:
+def flight_steps(ref, min_duration: float = 0.0) -> np.ndarray:
     """(steps + 1,) bool: whether neither foot of the reference is on the ground at each
-    simulation step (nearest frame)."""
+    simulation step (nearest frame), keeping only flight phases of at least ``min_duration`` s
+    (a jump's, not a running stride's)."""
     _, _, contacts = reference_torques(ref.sim, ref.clip, ref.scene)
     frame = np.minimum(np.round(np.arange(len(ref.qpos)) * ref.dt * ref.clip.fps).astype(int),
                        ref.clip.num_frames - 1)
-    return ~contacts[frame].any(axis=1)
+    flight = ~contacts[frame].any(axis=1)
+    out = np.zeros_like(flight)
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], flight.astype(int), [0]])))
+    for a, b in zip(edges[::2], edges[1::2]):
+        if (b - a) * ref.dt >= min_duration:
+            out[a:b] = True
+    return out

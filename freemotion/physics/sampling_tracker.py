@@ -79,7 +79,7 @@ class CostWeights:
 
 @dataclass(frozen=True)
 class SamplingConfig:
-    """Options of :class:`SamplingTracker` (defaults meet the benchmark targets on 2 cores)."""
+    """Options of :class:`SamplingTracker` (the defaults are the measured best; docs/physics.md)."""
 
     samples: int = 32
     horizon: float = 0.5  # s: long enough to see a slow topple coming
@@ -91,6 +91,7 @@ class SamplingConfig:
     boost_iterations: int = 1  # extra CEM iterations in windows that start off the reference …
     boost_error: float = 0.08  # … by more than this mean body error (m), or ahead of a flight
     boost_samples: int = 64  # samples per iteration in those windows (0: ``samples``)
+    boost_flight: float = 0.0  # s: only flight phases at least this long trigger a boost
     feedforward: float = 1.0  # scale of the inverse-dynamics target offsets (0: off, 1: full)
     per_step: bool = False  # PD targets follow the reference at every simulation step (else held
     #                          per window at the window's end)
@@ -116,9 +117,11 @@ class SamplingTracker:
                 w = replace(cfg.weights, **w)
             cfg = replace(cfg, weights=w, **overrides)
         if (cfg.samples < 3 or cfg.knots < 1 or cfg.horizon <= 0 or cfg.noise < 0
-                or cfg.iterations < 1 or cfg.elites < 1):
+                or cfg.iterations < 1 or cfg.elites < 1 or cfg.boost_iterations < 0
+                or (cfg.boost_samples != 0 and cfg.boost_samples < 3)):
             raise ValueError(f"bad sampling config {cfg}: need samples >= 3, knots >= 1, "
-                             "horizon > 0, noise >= 0, iterations >= 1, elites >= 1")
+                             "horizon > 0, noise >= 0, iterations >= 1, elites >= 1, "
+                             "boost_iterations >= 0, boost_samples 0 or >= 3")
         self.config = cfg
         self.stop_on_failure = stop_on_failure
 
@@ -162,8 +165,8 @@ class _Planner:
         self.std = cfg.noise * (noise_scale() if cfg.per_joint_noise else np.ones((23, 3)))
         self.offsets = (cfg.feedforward * feedforward_at_steps(ref) if cfg.feedforward
                         else None)
-        self.flight = (flight_steps(ref) if cfg.boost_iterations > 0 or cfg.boost_samples > 0
-                       else None)
+        self.flight = (flight_steps(ref, cfg.boost_flight)
+                       if cfg.boost_iterations > 0 or cfg.boost_samples > 0 else None)
         if cfg.per_step:
             n = len(ref.angles)
             ahead = np.minimum(np.arange(n) + int(round(cfg.lead / ref.dt)), n - 1)
@@ -285,7 +288,8 @@ class _Planner:
         com_v = sens[:, :, self.com_vel_at:self.com_vel_at + 3]
         d_com = np.linalg.norm(com - ref.com[steps][None], axis=-1)
         d_com_v = np.linalg.norm(com_v - ref.com_vel[steps][None], axis=-1)
-        c = (wts.com * d_com + wts.com_vel * d_com_v + wts.body_pos * d_world + wts.body_local * d_local + wts.root_pos * err[:, :, 0]
+        c = (wts.com * d_com + wts.com_vel * d_com_v
+             + wts.body_pos * d_world + wts.body_local * d_local + wts.root_pos * err[:, :, 0]
              + wts.root_height * dh + wts.root_rot * drot + wts.joints * dj + wts.root_vel * dv
              + wts.feet * err[:, :, self.feet].mean(-1) + wts.fall * (d_world > 0.35))
         total = c.mean(axis=1)
