@@ -1,7 +1,8 @@
 """A reference clip resampled at the simulation rate, and the tracking loop trackers share.
 
 :class:`Reference` holds, for every simulation step ``s`` (time ``s * timestep``), the
-reference ``qpos``/``qvel`` and the 24 body positions, so costs compare like with like. The
+reference ``qpos``/``qvel``, the 24 body positions and the centre of mass (position and velocity),
+so costs compare like with like. The
 control window ``w`` covers steps ``w * n .. (w + 1) * n`` (``n`` = substeps per control step);
 its nominal PD targets are the reference hinge angles at the window's end.
 
@@ -75,10 +76,15 @@ class Reference:
         self.qvel[min(self.n_steps, total):] = 0.0 if self.n_steps < total else self.qvel[total]
         data = mujoco.MjData(m)
         self.body_pos = np.empty((total + 1, len(lay.body_ids), 3))
+        self.com = np.empty((total + 1, 3))
+        root = int(lay.body_ids[0])
         for s in range(total + 1):
             data.qpos[:] = self.qpos[s]
             mujoco.mj_kinematics(m, data)
+            mujoco.mj_comPos(m, data)
             self.body_pos[s] = data.xpos[lay.body_ids]
+            self.com[s] = data.subtree_com[root]
+        self.com_vel = np.gradient(self.com, self.dt, axis=0) if total else np.zeros_like(self.com)
         # Sim step of each reference frame.
         self.frame_steps = np.minimum(np.round(np.arange(clip.num_frames) / clip.fps / self.dt)
                                       .astype(int), total)
@@ -105,12 +111,15 @@ class Reference:
 
 
 Policy = Callable[[Simulation, int], np.ndarray]
+#: ``progress(windows_done, windows_total)``, called after every control window.
+Progress = Callable[[int, int], None]
 
 
 def run_tracking(ref: Reference, policy: Policy, *, stop_on_failure: bool = True,
-                 name: str = "", info: dict | None = None):
-    """Run ``policy(sim, window) -> (23, 3) targets`` over the reference; return a
-    :class:`~freemotion.physics.tracker.TrackResult`."""
+                 name: str = "", info: dict | None = None, progress: Progress | None = None):
+    """Run ``policy(sim, window) -> (23, 3) targets`` (held for the window) or ``(n_sub, 23, 3)``
+    (one per simulation step) over the reference; return a
+    :class:`~freemotion.physics.tracker.TrackResult`. ``progress`` is told after each window."""
     from freemotion.physics.tracker import TrackResult
 
     sim = ref.sim
@@ -132,11 +141,15 @@ def run_tracking(ref: Reference, policy: Policy, *, stop_on_failure: bool = True
     t0 = time.perf_counter()
     for w in range(ref.n_windows):
         try:
-            targets = policy(sim, w)
+            targets = np.asarray(policy(sim, w))
             if not np.all(np.isfinite(targets)):
                 raise SimulationDiverged("non-finite PD targets", time=d.time, frame=w)
-            sim.actuators.targets_to_ctrl(targets, d.ctrl)
+            per_step = targets.ndim == 3
+            if not per_step:
+                sim.actuators.targets_to_ctrl(targets, d.ctrl)
             for k in range(ref.n_sub):
+                if per_step:
+                    sim.actuators.targets_to_ctrl(targets[k], d.ctrl)
                 mujoco.mj_step(m, d)
                 qpos[w * ref.n_sub + k + 1] = d.qpos
             why = divergence_reason(d)
@@ -156,6 +169,8 @@ def run_tracking(ref: Reference, policy: Policy, *, stop_on_failure: bool = True
             done_step = s
             break
         sim.control_step += 1
+        if progress is not None:
+            progress(w + 1, ref.n_windows)
     wall = time.perf_counter() - t0
     frames = np.flatnonzero(ref.frame_steps <= done_step)
     lay = sim.layout
