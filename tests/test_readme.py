@@ -61,4 +61,4 @@ def test_readme_command_runs(command, workdir):
 def test_readme_python_snippet_runs(workdir):
     for block in _blocks("python"):
         exec(compile(block, "README.md", "exec"), {})
-    assert (workdir / "runs" / "walk-py" / "viewer.html").exists()
+    assert (workdir / "runs" / "wave-py" / "viewer.html").exists()
