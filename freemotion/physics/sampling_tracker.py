@@ -96,7 +96,7 @@ class SamplingConfig:
     per_step: bool = False  # PD targets follow the reference at every simulation step (else held
     #                          per window at the window's end)
     lead: float = 0.0  # s: with per_step, targets are the reference this far ahead
-    decay: float = 1.0  # warm start: the shifted previous best residual times this
+    decay: float = 0.9  # warm start: the shifted previous best residual times this (1: no decay)
     temperature: float = 0.0  # 0: commit the best plan; > 0: softmax weights exp(-cost/T/min)
     threads: int = 0  # 0: all CPU cores
     seed: int = 0
