@@ -24,7 +24,6 @@ The replay buffer, when kept, is a sibling ``<ckpt>.buffer.npz``.
 from __future__ import annotations
 
 import os
-import pickle
 import tempfile
 import zipfile
 from pathlib import Path
@@ -82,8 +81,7 @@ def load_checkpoint(path: str | Path) -> dict:
         raise TrackingCheckpointError(f"no checkpoint file at {path}")
     try:
         ckpt = torch.load(path, map_location="cpu", weights_only=True)
-    except (RuntimeError, pickle.UnpicklingError, EOFError, zipfile.BadZipFile, OSError,
-            ValueError, AttributeError, KeyError, TypeError) as e:
+    except Exception as e:  # noqa: BLE001 - torch.load fails in many ways on damaged files
         raise TrackingCheckpointError(
             f"{path} is not a readable tracker checkpoint (corrupted or not a torch.save file: "
             f"{type(e).__name__}: {str(e).splitlines()[0] if str(e) else ''}); expected a "

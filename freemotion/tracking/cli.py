@@ -15,6 +15,7 @@ from rich.console import Console
 class ConfigName(str, Enum):
     cpu = "cpu"
     paper = "paper"
+    tiny = "tiny"
 
 
 class ActionModeName(str, Enum):
@@ -48,7 +49,7 @@ def register(app: typer.Typer, *, bench_app: typer.Typer, eval_app: typer.Typer)
         device: DeviceName = typer.Option(DeviceName.cpu, help="Where the networks train."),
         workers: int = typer.Option(0, help="Rollout worker processes (0: collect in process)."),
         resume: bool = typer.Option(False, "--resume", help="Continue from --out if it exists."),
-        config: ConfigName = typer.Option(ConfigName.cpu, help="Network sizes and schedule."),
+        config: ConfigName = typer.Option(ConfigName.cpu, help="Network sizes and schedule (tiny: smoke tests only)."),
         action: ActionModeName = typer.Option(ActionModeName.absolute,
                                               help="PD targets absolute (paper) or residual to "
                                                    "the reference pose."),

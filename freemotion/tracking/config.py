@@ -93,10 +93,17 @@ CPU_MODEL = ModelConfig(prior_hidden=256, encoder_hidden=256, decoder_hidden=256
 CPU_TRAIN = TrainConfig(transitions_per_iter=512, world_batches=4, world_batch=128,
                         policy_batches=4, policy_batch=128, policy_lr=1e-4, buffer_size=20_000,
                         kl_ramp_iters=300)
+#: Seconds-long smoke runs (tests, checking a setup); tracks nothing.
+TINY_MODEL = ModelConfig(latent=8, prior_hidden=32, encoder_hidden=32, decoder_hidden=32,
+                         world_hidden=32, gate_hidden=16)
+TINY_TRAIN = TrainConfig(transitions_per_iter=48, collect_len=8, world_batches=2, world_batch=16,
+                         world_rollout=4, policy_batches=2, policy_batch=8, policy_rollout=5,
+                         buffer_size=500, policy_lr=1e-4)
 #: Named configurations: (model, training schedule).
 CONFIGS: dict[str, tuple[ModelConfig, TrainConfig]] = {
     "paper": (PAPER_MODEL, PAPER_TRAIN),
     "cpu": (CPU_MODEL, CPU_TRAIN),
+    "tiny": (TINY_MODEL, TINY_TRAIN),
 }
 
 

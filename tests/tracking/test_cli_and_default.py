@@ -1,0 +1,43 @@
+import json
+
+import pytest
+from typer.testing import CliRunner
+
+from freemotion.cli import app
+
+
+def test_train_tracker_command_writes_a_resumable_checkpoint(tmp_path, short_clip):
+    clip = tmp_path / "ws.npz"
+    short_clip.save(clip)
+    out = tmp_path / "ck.pt"
+    args = ["train-tracker", str(clip), "--out", str(out), "--max-iters", "1",
+            "--config", "tiny", "--action", "residual", "--eval-every", "0", "--export", str(tmp_path / "small.pt")]
+    r = CliRunner().invoke(app, args)
+    assert r.exit_code == 0, r.output
+    summary = json.loads(r.stdout.strip().splitlines()[-1])
+    assert summary["iteration"] == 1
+    manifest = json.loads((tmp_path / "small.json").read_text())
+    assert manifest["clips"][0]["clip_hash"] and manifest["iterations"] == 1
+    r = CliRunner().invoke(app, args[:5] + ["2", "--resume", "--config", "tiny",
+                                            "--action", "residual", "--eval-every", "0"])
+    assert r.exit_code == 0, r.output
+    assert json.loads(r.stdout.strip().splitlines()[-1])["iteration"] == 2
+
+
+def test_train_tracker_reports_bad_inputs(tmp_path):
+    r = CliRunner().invoke(app, ["train-tracker", str(tmp_path / "nope.npz"), "--out",
+                                 str(tmp_path / "ck.pt")])
+    assert r.exit_code == 2
+    assert "no such clip" in r.output
+
+
+def test_default_checkpoint_loads_and_is_small():
+    from freemotion.tracking.tracker import DEFAULT_CHECKPOINT, ControlVAETracker
+
+    assert DEFAULT_CHECKPOINT.is_file(), "the package ships freemotion/tracking/checkpoints/default.pt"
+    assert DEFAULT_CHECKPOINT.stat().st_size <= 20 * 2**20
+    trk = ControlVAETracker()
+    assert trk.policy.cfg.experts == 6
+    manifest = json.loads(DEFAULT_CHECKPOINT.with_suffix(".json").read_text())
+    assert manifest["command"].startswith("freemotion train-tracker") or "train-tracker" in manifest["command"]
+    assert manifest["clips"]

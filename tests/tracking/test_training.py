@@ -1,0 +1,113 @@
+import math
+
+import numpy as np
+import pytest
+import torch
+
+from freemotion.tracking.checkpoint import TrackingCheckpointError, load_checkpoint
+from freemotion.tracking.train import RunOptions, Trainer, train
+
+
+@pytest.fixture(scope="module")
+def trained(tmp_path_factory, tiny_model, tiny_train, tasks):
+    out = tmp_path_factory.mktemp("run") / "ck.pt"
+    tr = Trainer(tasks, tiny_model, tiny_train, seed=0, config_name="tiny")
+    ev = train(tr, out, RunOptions(minutes=5.0, max_iters=2, eval_every=1))
+    return out, tr, ev
+
+
+def test_tiny_run_writes_checkpoint_logs_and_plot(trained):
+    out, tr, ev = trained
+    assert out.is_file() and out.with_name("ck.pt.buffer.npz").is_file()
+    assert out.with_suffix(".csv").read_text().count("\n") == 3  # header + 2 iterations
+    assert out.with_suffix(".png").read_bytes()[:4] == b"\x89PNG"
+    assert any((out.parent / "ck_tb").iterdir())
+    ck = load_checkpoint(out)
+    assert ck["counters"]["iteration"] == 2
+    assert ck["counters"]["env_steps"] >= 2 * 48
+    assert 0.0 <= ev["eval_success"] <= 1.0
+    assert math.isfinite(ck["history"][-1]["world_loss"])
+
+
+def test_checkpoint_tracks_a_short_clip_end_to_end(trained, short_clip):
+    from freemotion.physics.scene import Scene
+    from freemotion.physics.tracker import TrackResult, make_tracker
+
+    out, _, _ = trained
+    trk = make_tracker("controlvae", policy=out)
+    res = trk.track(short_clip, Scene.flat())
+    assert isinstance(res, TrackResult)
+    assert res.clip.num_frames >= 1 and res.clip.fps == short_clip.fps
+    assert res.motion_s > 0 and res.wall_s > 0
+    assert res.success == (res.failed_frame is None)
+    assert res.info["checkpoint"] == str(out) and res.info["action_mode"] == "residual"
+
+
+def test_resume_continues_from_the_saved_step(trained, tiny_model, tiny_train, tasks):
+    out, tr, _ = trained
+    tr2 = Trainer(tasks, tiny_model, tiny_train, seed=5)
+    tr2.load(out)
+    assert tr2.counters.iteration == 2
+    assert tr2.counters.env_steps == tr.counters.env_steps
+    assert len(tr2.buffer) == len(tr.buffer)
+    assert [len(h) for h in tr2.history] == [len(h) for h in tr.history]
+    assert np.allclose(tr2.err_stats[0], tr.err_stats[0])
+    for a, b in zip(tr2.policy.parameters(), tr.policy.parameters()):
+        assert torch.equal(a, b.cpu())
+    assert tr2.opt_policy.state_dict()["state"]  # optimiser moments restored
+    log = tr2.iteration()
+    assert log.iteration == 3
+
+
+def test_resume_with_another_model_config_is_refused(trained, tiny_train, tasks):
+    from dataclasses import replace
+
+    out, tr, _ = trained
+    other = Trainer(tasks, replace(tr.model_cfg, decoder_hidden=48), tiny_train)
+    with pytest.raises(TrackingCheckpointError, match="model config"):
+        other.load(out)
+
+
+def test_corrupted_checkpoints_give_clear_errors(trained, tmp_path):
+    from freemotion.tracking.tracker import ControlVAETracker
+
+    out, _, _ = trained
+    garbage = tmp_path / "garbage.pt"
+    garbage.write_bytes(b"this is not a checkpoint" * 10)
+    with pytest.raises(TrackingCheckpointError, match="not a readable tracker checkpoint"):
+        ControlVAETracker(garbage)
+    truncated = tmp_path / "truncated.pt"
+    truncated.write_bytes(out.read_bytes()[:5000])
+    with pytest.raises(TrackingCheckpointError, match="expected"):
+        ControlVAETracker(truncated)
+    ck = torch.load(out, weights_only=True)
+    ck["format"] = "something/9"
+    torch.save(ck, tmp_path / "fmt.pt")
+    with pytest.raises(TrackingCheckpointError, match="freemotion.controlvae/1"):
+        ControlVAETracker(tmp_path / "fmt.pt")
+    ck = torch.load(out, weights_only=True)
+    ck["model_config"]["decoder_hidden"] = 64
+    torch.save(ck, tmp_path / "shape.pt")
+    with pytest.raises(TrackingCheckpointError, match="do not fit"):
+        ControlVAETracker(tmp_path / "shape.pt")
+    with pytest.raises(TrackingCheckpointError, match="no checkpoint file"):
+        ControlVAETracker(tmp_path / "missing.pt")
+
+
+def test_cuda_request_without_cuda_is_a_clear_error(tiny_model, tiny_train, tasks):
+    from freemotion.tracking.train import TrainingError
+
+    if torch.cuda.is_available():
+        pytest.skip("CUDA is available here")
+    with pytest.raises(TrainingError, match="no CUDA device"):
+        Trainer(tasks, tiny_model, tiny_train, device="cuda")
+
+
+def test_start_frames_favour_weak_frames(tiny_model, tiny_train, tasks):
+    tr = Trainer(tasks, tiny_model, tiny_train, seed=3)
+    for e in tr.err_stats:
+        e[:] = 0.0
+    tr.err_stats[1][7] = 5.0
+    eps = tr.plan_episodes(400)
+    share = np.mean([(e.task == 1 and e.start == 7) for e in eps])
+    assert share > 0.5
