@@ -55,6 +55,8 @@ def register(app: typer.Typer, *, bench_app: typer.Typer, eval_app: typer.Typer)
         horizon: Optional[float] = typer.Option(None, help="Sampling tracker: horizon (s)."),
         noise: Optional[float] = typer.Option(None, help="Sampling tracker: knot noise (rad)."),
         seed: Optional[int] = typer.Option(None, help="Sampling tracker: random seed."),
+        policy: Optional[Path] = typer.Option(None, help="controlvae tracker: checkpoint "
+                                                         "(default: the shipped one)."),
         as_json: bool = typer.Option(False, "--json", help="Print the metrics as JSON."),
     ) -> None:
         """Track a clip in the simulation; write motion.npz, motion.bvh and metrics.json."""
@@ -70,8 +72,11 @@ def register(app: typer.Typer, *, bench_app: typer.Typer, eval_app: typer.Typer)
         opts = {k: v for k, v in dict(samples=samples, horizon=horizon, noise=noise,
                                       seed=seed).items() if v is not None}
         try:
-            trk = make_tracker(tracker, **opts) if tracker == "sampling" else make_tracker(tracker)
-        except TrackerError as e:
+            if tracker == "controlvae":
+                opts = {"policy": policy} if policy is not None else {}
+            trk = (make_tracker(tracker, **opts) if tracker in ("sampling", "controlvae")
+                   else make_tracker(tracker))
+        except (TrackerError, ValueError) as e:
             raise typer.BadParameter(str(e)) from None
         with err.status(f"tracking {ref.duration:.1f} s with {tracker} …"):
             res = trk.track(ref, sc)
