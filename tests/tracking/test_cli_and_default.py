@@ -22,6 +22,12 @@ def test_train_tracker_command_writes_a_resumable_checkpoint(tmp_path, short_cli
                                             "--action", "residual", "--eval-every", "0"])
     assert r.exit_code == 0, r.output
     assert json.loads(r.stdout.strip().splitlines()[-1])["iteration"] == 2
+    # The physics package's track command runs the learned tracker from this checkpoint.
+    r = CliRunner().invoke(app, ["track", str(clip), "--tracker", "controlvae", "--policy",
+                                 str(out), "--out", str(tmp_path / "trk"), "--json"])
+    assert r.exit_code == 0, r.output
+    metrics = json.loads((tmp_path / "trk" / "metrics.json").read_text())
+    assert metrics["tracker"] == "controlvae" and "mpjpe_mm" in metrics
 
 
 def test_train_tracker_reports_bad_inputs(tmp_path):
