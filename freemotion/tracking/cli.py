@@ -23,6 +23,11 @@ class ActionModeName(str, Enum):
     residual = "residual"
 
 
+class MethodName(str, Enum):
+    controlvae = "controlvae"
+    distill = "distill"
+
+
 class DeviceName(str, Enum):
     cpu = "cpu"
     cuda = "cuda"
@@ -61,6 +66,10 @@ def register(app: typer.Typer, *, bench_app: typer.Typer, eval_app: typer.Typer)
         export: Optional[Path] = typer.Option(None, help="Also write a small copy without "
                                                          "optimiser states, and its manifest "
                                                          "(.json) beside it."),
+        method: MethodName = typer.Option(MethodName.controlvae,
+                                          help="controlvae: model-based (world model); distill: "
+                                               "behaviour cloning of the sampling tracker with "
+                                               "DAgger relabelling."),
         seed: int = typer.Option(0),
         threads: int = typer.Option(0, help="torch threads for training (0: torch's default)."),
     ) -> None:
@@ -113,16 +122,21 @@ def register(app: typer.Typer, *, bench_app: typer.Typer, eval_app: typer.Typer)
 
             def on_iteration(log, row) -> None:
                 ev = row.get("eval_success", float("nan"))
-                stats = (f"world {log.world_loss:.3f} track {log.track_loss:.3f} "
+                stats = (f"world {log.world_loss:.3f} policy {log.track_loss:.3f} "
                          f"kl {log.kl:.1f} ep-success {log.episode_success:.0%}"
                          + (f" eval {ev:.0%}" if ev == ev else ""))
                 bar.update(job, completed=min(time.perf_counter() - t0, minutes * 60.0),
                            it=log.iteration, stats=stats)
 
+            step = None
+            if method == MethodName.distill:
+                from freemotion.tracking.distill import Distiller
+
+                step = Distiller(trainer).iteration
             ev = train(trainer, out, RunOptions(minutes=minutes, max_iters=max_iters,
                                                 checkpoint_minutes=checkpoint_minutes,
                                                 eval_every=eval_every, keep_buffer=keep_buffer),
-                       on_iteration=on_iteration)
+                       on_iteration=on_iteration, step=step)
         summary = {"checkpoint": str(out), "iteration": trainer.counters.iteration,
                    "env_steps": trainer.counters.env_steps,
                    "train_wall_s": round(trainer.counters.train_wall_s, 1),

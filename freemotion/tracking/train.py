@@ -497,8 +497,9 @@ class RunOptions:
 
 
 def train(trainer: Trainer, out: Path, opts: RunOptions,
-          on_iteration: Callable[[IterationLog, dict], None] | None = None) -> dict:
-    """Run iterations until ``minutes`` of wall time (this session) or ``max_iters`` in total;
+          on_iteration: Callable[[IterationLog, dict], None] | None = None,
+          step: Callable[[], IterationLog] | None = None) -> dict:
+    """Run iterations (``step``, default :meth:`Trainer.iteration`) until ``minutes`` of wall time (this session) or ``max_iters`` in total;
     checkpoint every ``checkpoint_minutes`` and at the end; evaluate every ``eval_every``
     iterations and at the end. Returns the last evaluation."""
     logger = RunLogger(out)
@@ -511,7 +512,7 @@ def train(trainer: Trainer, out: Path, opts: RunOptions,
                 break
             if time.perf_counter() - t_start >= opts.minutes * 60.0 and trainer.counters.iteration:
                 break
-            log = trainer.iteration()
+            log = (step or trainer.iteration)()
             row = trainer.history[-1]
             if opts.eval_every and log.iteration % opts.eval_every == 0:
                 ev = trainer.evaluate()

@@ -111,3 +111,19 @@ def test_start_frames_favour_weak_frames(tiny_model, tiny_train, tasks):
     eps = tr.plan_episodes(400)
     share = np.mean([(e.task == 1 and e.start == 7) for e in eps])
     assert share > 0.5
+
+
+def test_distillation_learns_from_expert_labels_and_saves_a_tracker(tmp_path, tiny_model,
+                                                                    tiny_train, tasks, short_clip):
+    from freemotion.physics.scene import Scene
+    from freemotion.tracking.distill import DistillConfig, Distiller
+    from freemotion.tracking.tracker import ControlVAETracker
+
+    tr = Trainer(tasks[:1], tiny_model, tiny_train, seed=4)
+    d = Distiller(tr, DistillConfig(episodes_per_iter=1, episode_len=4, samples=6, epochs=2))
+    logs = [d.iteration() for _ in range(2)]
+    assert len(d.data["expert"]) == sum(int(h.mean_episode_len) for h in logs)
+    assert all(np.isfinite(h.policy_loss) for h in logs)
+    out = tr.save(tmp_path / "distilled.pt")
+    res = ControlVAETracker(out).track(short_clip.slice(0, 8), Scene.flat())
+    assert res.clip.num_frames >= 1
