@@ -54,6 +54,8 @@ UNSEEN_ERROR = 0.5
 ERR_EMA = 0.3
 #: Added to every frame's error when sampling start frames, so no frame is left out.
 ERR_FLOOR = 0.05
+#: Control frames before a failure that are marked as failing (0.5 s).
+FAIL_LOOKBACK = 10
 
 
 class TrainingError(RuntimeError):
@@ -195,10 +197,10 @@ class Trainer:
             frames = r.start + 1 + np.arange(len(r.errors))
             frames = np.minimum(frames, len(e) - 1)
             e[frames] = (1 - ERR_EMA) * e[frames] + ERR_EMA * r.errors
-            if r.failed:
+            if r.failed:  # the frames just before a failure count as failing
                 f = min(r.start + len(r.errors) + 1, len(e) - 1)
-                e[min(r.start, f):f + 1] = np.maximum(e[min(r.start, f):f + 1],
-                                                      self.cfg.fail_distance)
+                lo = max(r.start, f - FAIL_LOOKBACK)
+                e[lo:f + 1] = np.maximum(e[lo:f + 1], self.cfg.fail_distance)
 
     def sync_cpu_policy(self) -> Policy:
         self._cpu_policy.load_state_dict({k: v.detach().cpu()
