@@ -44,7 +44,7 @@ from freemotion.tracking.config import (LossWeights, ModelConfig, TrainConfig,
                                         model_config_from_dict, train_config_from_dict)
 from freemotion.tracking.data import Task, clip_hash
 from freemotion.tracking.features import (delta_local, flat_obs, heading, height_maps,
-                                          integrate, observe, target_extra)
+                                          integrate, observe)
 from freemotion.tracking.networks import Policy, WorldModel, kl_divergence
 
 DT = 1.0 / CONTROL_HZ
