@@ -95,7 +95,7 @@ def body_state(model: mujoco.MjModel, data: mujoco.MjData, body_ids: np.ndarray)
     """World-frame :class:`BodyState` of the given bodies (needs ``mj_forward``'d data)."""
     vel = np.empty((len(body_ids), 6))
     for k, b in enumerate(body_ids):
-        mujoco.mj_objectVelocity(model, data, mujoco.mjtObj.mjOBJ_BODY, int(b), vel[k], 0)
+        mujoco.mj_objectVelocity(model, data, mujoco.mjtObj.mjOBJ_XBODY, int(b), vel[k], 0)
     return BodyState(pos=data.xpos[body_ids].copy(), quat=data.xquat[body_ids].copy(),
                      lin_vel=vel[:, 3:].copy(), ang_vel=vel[:, :3].copy())
 

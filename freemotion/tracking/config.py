@@ -90,7 +90,7 @@ PAPER_MODEL = ModelConfig()
 PAPER_TRAIN = TrainConfig()
 CPU_MODEL = ModelConfig(prior_hidden=256, encoder_hidden=256, decoder_hidden=256,
                         world_hidden=256)
-CPU_TRAIN = TrainConfig(transitions_per_iter=512, world_batches=4, world_batch=128,
+CPU_TRAIN = TrainConfig(transitions_per_iter=512, world_batches=8, world_batch=128,
                         policy_batches=4, policy_batch=128, policy_lr=1e-4, buffer_size=20_000,
                         kl_ramp_iters=300)
 #: Seconds-long smoke runs (tests, checking a setup); tracks nothing.
