@@ -66,6 +66,9 @@ def register(app: typer.Typer, *, bench_app: typer.Typer, eval_app: typer.Typer)
         export: Optional[Path] = typer.Option(None, help="Also write a small copy without "
                                                          "optimiser states, and its manifest "
                                                          "(.json) beside it."),
+        export_best: bool = typer.Option(True, "--export-best/--export-last",
+                                         help="Export the best-evaluated checkpoint "
+                                              "(<stem>.best.pt) or the last one."),
         method: MethodName = typer.Option(MethodName.controlvae,
                                           help="controlvae: model-based (world model); distill: "
                                                "behaviour cloning of the sampling tracker with "
@@ -142,7 +145,11 @@ def register(app: typer.Typer, *, bench_app: typer.Typer, eval_app: typer.Typer)
                    "train_wall_s": round(trainer.counters.train_wall_s, 1),
                    "eval_success": ev.get("eval_success"), "eval_mpjpe_mm": ev.get("eval_mpjpe_mm")}
         if export is not None:
-            export_checkpoint(out, export, command=sys.argv, clips=loaded, scenes=scenes)
+            from freemotion.tracking.train import best_path
+
+            src = best_path(out) if export_best and best_path(out).is_file() else out
+            export_checkpoint(src, export, command=sys.argv, clips=loaded, scenes=scenes)
+            summary["exported_from"] = str(src)
             summary["export"] = str(export)
         typer.echo(json.dumps(summary))
 

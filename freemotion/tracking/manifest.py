@@ -73,6 +73,8 @@ def export_checkpoint(src: str | Path, dst: str | Path, *, command: list[str], c
                                            "mean_error_m")},
         "eval_success": evals[-1]["eval_success"] if evals else None,
         "eval_mpjpe_mm": evals[-1]["eval_mpjpe_mm"] if evals else None,
+        "selection": ("best full-clip evaluation during the run" if "eval_score" in ck
+                      else "last iteration of the run"),
         "machine": machine(),
         "size_bytes": dst.stat().st_size,
     }

@@ -488,6 +488,38 @@ class RunLogger:
         self.tb.close()
 
 
+def best_path(out: Path) -> Path:
+    """Where :func:`train` keeps the best-evaluated checkpoint: ``<stem>.best.pt``."""
+    return out.with_name(f"{out.stem}.best{out.suffix}")
+
+
+def _score(ev: dict) -> tuple[float, float]:
+    return (float(ev.get("eval_success", 0.0)), -float(ev.get("eval_mpjpe_mm", float("inf"))))
+
+
+def _best_so_far(out: Path) -> tuple[float, float] | None:
+    p = best_path(out)
+    if not p.is_file():
+        return None
+    try:
+        return tuple(load_checkpoint(p).get("eval_score", ()))  # type: ignore[return-value]
+    except TrackingCheckpointError:
+        return None
+
+
+def _keep_best(trainer: Trainer, out: Path, ev: dict,
+               best: tuple[float, float] | None) -> tuple[float, float] | None:
+    """Save the networks as ``<stem>.best.pt`` when ``ev`` beats ``best`` (success rate first,
+    then lower MPJPE); returns the best score."""
+    score = _score(ev)
+    if best is None or len(best) != 2 or score > tuple(best):
+        save_checkpoint(best_path(out), trainer.checkpoint(
+            optimizers=False, extra={"eval_score": list(score), "eval": {
+                k: v for k, v in ev.items() if k != "per_task"}}))
+        return score
+    return best
+
+
 @dataclass
 class RunOptions:
     minutes: float = 10.0
@@ -505,6 +537,7 @@ def train(trainer: Trainer, out: Path, opts: RunOptions,
     checkpoint every ``checkpoint_minutes`` and at the end; evaluate every ``eval_every``
     iterations and at the end. Returns the last evaluation."""
     logger = RunLogger(out)
+    best = _best_so_far(out)
     t_start = time.perf_counter()
     last_ck = t_start
     ev: dict = {}
@@ -519,6 +552,7 @@ def train(trainer: Trainer, out: Path, opts: RunOptions,
             if opts.eval_every and log.iteration % opts.eval_every == 0:
                 ev = trainer.evaluate()
                 row["eval_success"], row["eval_mpjpe_mm"] = ev["eval_success"], ev["eval_mpjpe_mm"]
+                best = _keep_best(trainer, out, ev, best)
             logger.log(row)
             if on_iteration:
                 on_iteration(log, row)
@@ -530,6 +564,7 @@ def train(trainer: Trainer, out: Path, opts: RunOptions,
         if trainer.history:
             trainer.history[-1]["eval_success"] = ev["eval_success"]
             trainer.history[-1]["eval_mpjpe_mm"] = ev["eval_mpjpe_mm"]
+        _keep_best(trainer, out, ev, best)
         trainer.save(out, keep_buffer=opts.keep_buffer)
         logger.plot(trainer.history)
     finally:

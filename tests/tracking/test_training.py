@@ -22,6 +22,8 @@ def test_tiny_run_writes_checkpoint_logs_and_plot(trained):
     assert out.with_suffix(".csv").read_text().count("\n") == 3  # header + 2 iterations
     assert out.with_suffix(".png").read_bytes()[:4] == b"\x89PNG"
     assert any((out.parent / "ck_tb").iterdir())
+    best = load_checkpoint(out.with_name("ck.best.pt"))  # the best-evaluated networks
+    assert "optimizers" not in best and len(best["eval_score"]) == 2
     ck = load_checkpoint(out)
     assert ck["counters"]["iteration"] == 2
     assert ck["counters"]["env_steps"] >= 2 * 48
