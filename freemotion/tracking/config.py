@@ -91,7 +91,7 @@ PAPER_TRAIN = TrainConfig()
 CPU_MODEL = ModelConfig(prior_hidden=256, encoder_hidden=256, decoder_hidden=256,
                         world_hidden=256)
 CPU_TRAIN = TrainConfig(transitions_per_iter=512, world_batches=8, world_batch=128,
-                        policy_batches=4, policy_batch=128, policy_lr=1e-4, buffer_size=20_000,
+                        policy_batches=4, policy_batch=128, policy_lr=3e-5, buffer_size=20_000,
                         kl_ramp_iters=300)
 #: Seconds-long smoke runs (tests, checking a setup); tracks nothing.
 TINY_MODEL = ModelConfig(latent=8, prior_hidden=32, encoder_hidden=32, decoder_hidden=32,
