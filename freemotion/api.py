@@ -88,19 +88,16 @@ def _stage(report: dict, name: str, say: Callable[[str, str], None]):
     return _Timer()
 
 
+#: What ``--tracker auto`` runs. The training-free sampling tracker: measured on this project's
+#: benchmark it tracks every CMU walk/run/jump clip to the end, while the shipped ControlVAE
+#: checkpoint (a short CPU training) succeeds on 18 % of its benchmark runs (docs/tracking.md).
+AUTO_TRACKER = "sampling"
+
+
 def _choose_tracker(name: str) -> str:
     if name not in TRACKERS:
         raise PipelineError(f"unknown tracker {name!r}; choose one of: {', '.join(TRACKERS)}")
-    if name != "auto":
-        return name
-    try:
-        from freemotion.tracking.checkpoint import default_checkpoint_path  # type: ignore
-
-        if default_checkpoint_path().exists():
-            return "controlvae"
-    except ImportError:
-        pass
-    return "sampling"
+    return AUTO_TRACKER if name == "auto" else name
 
 
 def _keyframe_infos(run, parts, size: int = 256):
@@ -148,8 +145,8 @@ def generate(
         scene: a :class:`~freemotion.physics.scene.Scene`, a scene file, a scene type name, or
             None for flat ground.
         out: the run folder (default ``runs/<timestamp>``).
-        tracker: ``auto`` (the learned tracker when its checkpoint is installed, else the
-            sampling tracker), ``controlvae``, ``sampling`` or ``none``.
+        tracker: ``auto`` (:data:`AUTO_TRACKER`), ``controlvae`` (the learned tracker, with
+            ``policy`` or the shipped checkpoint), ``sampling`` or ``none``.
         resume: continue an interrupted run in ``out``.
         progress: called as ``progress(stage, line)`` while running.
     Returns:

@@ -80,6 +80,8 @@ def register(app: typer.Typer, *, bench_app: typer.Typer, eval_app: typer.Typer)
                                    help="Write tracking.mp4 (reference left, simulation right)."),
         video_size: int = typer.Option(384, min=16, max=2048,
                                        help="Video: pixels per side of each half."),
+        policy: Optional[Path] = typer.Option(None, help="controlvae tracker: checkpoint "
+                                                         "(default: the shipped one)."),
         as_json: bool = typer.Option(False, "--json", help="Print the metrics as JSON."),
     ) -> None:
         """Track a clip in the simulation; write motion.npz, motion.bvh, tracking.mp4 (reference
@@ -98,10 +100,11 @@ def register(app: typer.Typer, *, bench_app: typer.Typer, eval_app: typer.Typer)
         if samples is not None:
             opts["boost_samples"] = 2 * samples  # hard windows get twice the samples
         try:
-            trk = make_tracker(tracker, **opts) if tracker == "sampling" else make_tracker(tracker)
-        except TrackerError as e:
-            raise typer.BadParameter(str(e)) from None
-        except ValueError as e:
+            if tracker == "controlvae":
+                opts = {"policy": policy} if policy is not None else {}
+            trk = (make_tracker(tracker, **opts) if tracker in ("sampling", "controlvae")
+                   else make_tracker(tracker))
+        except (TrackerError, ValueError) as e:
             raise typer.BadParameter(str(e)) from None
         from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
         from rich.progress import TimeElapsedColumn, TimeRemainingColumn
