@@ -252,7 +252,7 @@ MOTIONS: tuple[Motion, ...] = (
     Motion("warm up", r"warm[\s_-]*up|warmup|stretch|exercis|calisthen",
            (_warm_up_horizontal(), _warm_up_vertical()),
            "arms extended horizontally with torso twists, or arms swung vertically"),
-    Motion("lie down", r"\blie\b|\blies\b|\blying\b|\blay\b|\blays\b|reclin", (
+    Motion("lie down", r"\blie\b|\blies\b|\blying\b|\blay\b(?!\s+up)|\blays\b|reclin", (
         (Step(P("left", hip_l=80, hip_r=80, knee_l=115, knee_r=115, spine=40, sh_l=40,
                 sh_r=40), 1.0, "The humanoid crouches down low, hands forward"),
          Step(P(None, advance=0.0, hip_l=85, hip_r=85, knee_l=25, knee_r=25, spine=5, sh_l=-25,
@@ -308,7 +308,8 @@ MOTIONS: tuple[Motion, ...] = (
               "Both fists are back in the guard"),
          Step(P("left"), 0.6, "The humanoid lowers the fists and stands relaxed")),),
         "guard, left jab, right cross"),
-    Motion("throw", r"throw|threw|toss|hurl|\bpitch", (
+    # Sports synonyms (the paper's Olympic sports that are throws): explicit, see docs/tasks.md.
+    Motion("throw", r"throw|threw|toss|hurl|\bpitch|javelin|discus|frisbee|handball", (
         (Step(P("right", sh_r=-30, sh_out_r=70, elb_r=90, sh_l=60, spine_twist=-25, spine=-5),
               0.7, "The right arm winds up behind the head while the left arm points forward and "
                    "the torso turns to the right"),
@@ -323,7 +324,8 @@ MOTIONS: tuple[Motion, ...] = (
               "The throwing arm follows through down across the body, torso bent forward"),
          Step(P("left"), 0.7, "The humanoid recovers and stands upright")),),
         "wind up, step, overhand throw, follow through"),
-    Motion("kick", r"kick", (
+    # Sports synonyms (kicking sports): explicit, see docs/tasks.md.
+    Motion("kick", r"kick|taekwondo|football|soccer", (
         (Step(P("left", hip_r=60, knee_r=90, sh_l=40, sh_r=40, elb_l=90, elb_r=90), 0.45,
               "The right knee lifts high in a chamber, the arms up in a guard"),
          Step(P("left", hip_r=80, knee_r=0, ankle_r=-20, spine=-10, sh_l=40, sh_r=40, elb_l=90,
@@ -388,6 +390,6 @@ def plan_steps(instruction: str, variant: int = 0) -> tuple[Motion, Style, list[
     variants, modulo their number)."""
     motion, style = recognise(instruction)
     steps = motion.variants[variant % len(motion.variants)]
-    if motion.name == "jump" and re.search(r"forward|over|across|ahead", instruction.lower()):
+    if motion.name == "jump" and re.search(r"forward|over|across|ahead|long jump", instruction.lower()):
         steps = _jump(advance=0.5)
     return motion, style, [style.apply(s, i) for i, s in enumerate(steps)]

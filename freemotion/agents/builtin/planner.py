@@ -30,6 +30,7 @@ import numpy as np
 
 from freemotion.agents.builtin.catalog import CatalogueError, Step, plan_steps
 from freemotion.agents.builtin.posture import PostureBuilder
+from freemotion.agents.builtin.taskplan import parse_hint, plan_task
 from freemotion.agents.coordinates import format_vector, parse_joint_coordinates
 from freemotion.agents.spec import (
     DESCRIBED_PARTS,
@@ -62,6 +63,7 @@ PART_TARGETS: dict[str, tuple[str, ...]] = {
 
 _INSTRUCTION = re.compile(r"The motion needs to do is:\s*(.*?)\.\s*The current posture",
                           re.DOTALL)
+_TASK = re.compile(r"Requirement of the task:\s*(.*?)\s*The motion needs to do is:", re.DOTALL)
 _PART = re.compile(r"adjust the humanoid's (.+?) pose")
 _GENERAL = re.compile(r"The general target pose description is:\s*(.*?)\s*The partial "
                       r"description of his", re.DOTALL)
@@ -101,9 +103,12 @@ class BuiltinPlanner(ChatModel):
 
     # --- designer ----------------------------------------------------------------------------
     @lru_cache(maxsize=64)
-    def _plan(self, instruction: str, variant: int, jitter: float) -> tuple[str, str, list[Step],
-                                                                             list[Pose]]:
+    def _plan(self, instruction: str, variant: int, jitter: float, task: str = ""
+              ) -> tuple[str, str, list[Step], list[Pose]]:
         motion, style, steps = plan_steps(instruction, variant)
+        hint = parse_hint(task)
+        if hint.usable:  # a scene task: footsteps and contacts from the task text
+            steps = plan_task(motion.name, style, hint) or steps
         if jitter != 1.0:
             from dataclasses import replace
 
@@ -121,12 +126,14 @@ class BuiltinPlanner(ChatModel):
     def _designer(self, messages: Sequence[Message], params: GenerationParams) -> str:
         m = _INSTRUCTION.search(messages[0].text)
         instruction = m.group(1).strip() if m else ""
+        t = _TASK.search(messages[0].text)
         sampled = params.temperature is None or params.temperature > 0
         rng = np.random.default_rng(params.seed if sampled and params.seed is not None else 0)
         variant = int(rng.integers(0, 1 << 16)) if sampled else 0
         jitter = float(1.0 + 0.08 * rng.uniform(-1, 1)) if sampled else 1.0
         try:
-            motion, style, steps, poses = self._plan(instruction, variant, round(jitter, 4))
+            motion, style, steps, poses = self._plan(instruction, variant, round(jitter, 4),
+                                                     t.group(1) if t else "")
         except CatalogueError as e:
             raise LLMResponseError(str(e)) from None
         k = sum(1 for x in messages if x.role == "assistant"

@@ -11,6 +11,11 @@ Angles are applied as rotations about the axes of the body's heading frame, prox
 first, then converted to the joint's hinge angles and clamped to its range (so every target is
 a pose the commands can reach). Feet are set level (pitched by ``ankle_*``, toes up positive)
 unless ``feet_follow`` is set.
+
+Scene tasks (stepping stones, human-scene contacts) add ``place``: absolute targets in the agent
+frame for named joints. ``pelvis`` or ``head`` moves the whole body there (the pelvis wins when
+both are given); ``left_ankle``/``right_ankle`` and ``right_fingers``/``left_fingers`` are then
+reached by position IK on the limb (hip and knee; shoulder, elbow and wrist), the feet kept level.
 """
 
 from __future__ import annotations
@@ -24,6 +29,17 @@ from freemotion.body.frames import agent_to_mj, quat_xyzw_to_wxyz, rotmat_agent_
 from freemotion.body.kinematics import KinematicModel
 from freemotion.body.pose import HINGE_HI, HINGE_LO, Pose
 from freemotion.body.skeleton import SKELETON
+from freemotion.commands.ik import PositionIK, Target, hinges_of
+
+#: Joints ``Posture.place`` can put the whole body at (first given wins).
+ROOT_PLACED = ("pelvis", "head")
+#: Limb end joints ``Posture.place`` reaches by IK, with the joints whose hinges move.
+LIMB_PLACED: dict[str, tuple[str, ...]] = {
+    "left_ankle": ("left_hip", "left_knee"),
+    "right_ankle": ("right_hip", "right_knee"),
+    "left_fingers": ("left_shoulder", "left_elbow", "left_wrist"),
+    "right_fingers": ("right_shoulder", "right_elbow", "right_wrist"),
+}
 
 #: Posture angles (degrees) and what positive values mean.
 PARAMS: dict[str, str] = {
@@ -53,6 +69,8 @@ class Posture:
     yaw: float = 0.0
     pitch: float = 0.0
     feet_follow: bool = False
+    #: ``((joint, (x, y, z)), …)``: absolute agent-frame targets (m), see the module docstring.
+    place: tuple[tuple[str, tuple[float, float, float]], ...] = ()
 
     def get(self, name: str) -> float:
         return float(self.angles.get(name, 0.0))
@@ -68,6 +86,7 @@ class PostureBuilder:
 
     def __init__(self, km: KinematicModel | None = None):
         self.km = km or KinematicModel()
+        self.ik = PositionIK(self.km)
 
     def _set_world(self, pose: Pose, joint: str, world: np.ndarray) -> None:
         rots = self.km.body_rotations(pose)
@@ -119,7 +138,28 @@ class PostureBuilder:
             self._rotate(pose, f"{side}_shoulder", lateral, -a(f"sh_{s}"))
             self._bend_elbow(pose, side, a(f"elb_{s}"), forward, up)
         self._place(pose, posture, prev, forward, lateral)
+        if posture.place:
+            self._place_absolute(pose, posture, rotmat_agent_to_mj(yaw_r.as_matrix()), lateral)
         return pose
+
+    def _place_absolute(self, pose: Pose, posture: Posture, level: np.ndarray,
+                        lateral: np.ndarray) -> None:
+        targets = {j: np.asarray(p, dtype=float) for j, p in posture.place}
+        root = next((j for j in ROOT_PLACED if j in targets), None)
+        if root is not None:
+            have = self.km.joint_positions_agent(pose)[SKELETON.index[root]]
+            delta = targets[root] - have
+            pose.root_pos += agent_to_mj(np.where(np.isnan(delta), 0.0, delta))  # NaN: keep
+        for joint, chain in LIMB_PLACED.items():
+            if joint not in targets:
+                continue
+            result = self.ik.solve(pose, [Target(joint, agent_to_mj(targets[joint]))],
+                                   hinges_of(chain))
+            pose.angles[:] = result.pose.angles
+            if joint.endswith("_ankle") and not posture.feet_follow:
+                side = joint.split("_")[0]
+                self._set_world(pose, joint, _axis_rot(lateral, -posture.get(
+                    f"ankle_{side[0]}")) @ level)
 
     def _bend_elbow(self, pose: Pose, side: str, deg: float, forward: np.ndarray,
                     up: np.ndarray) -> None:

@@ -1,0 +1,381 @@
+"""Scene tasks for the builtin planner: read the designer's task hint, plan footsteps and contacts.
+
+The paper tells the designer the task's constraint in the prompt ("Requirement of the task: …",
+the human-scene contact pair). The builtin planner reads that text — nothing else is shared with
+the task runner — and turns it into keyframes with absolute placements
+(:attr:`.posture.Posture.place`):
+
+* a **contact pair** ``"the pelvis must touch the point [x, y, z]"`` (also ``head``,
+  ``right_fingers``), with ``"approach from the direction [x, 0, z]"`` (the side of the object
+  to stand on) and, for a bed, ``"feet toward the direction [x, 0, z]"``, ``"W m wide"`` and
+  ``"mattress top at y = h"``: walk (turning on the way) to a stand point, then sit with the
+  pelvis on the seat, lie with the head on the pillow, or reach with the right fingers;
+* **stepping stones** ``"stone 1 at [x, y, z]"``, ``"stone 2 at …"`` (top centres, in order):
+  one footstep per stone, alternating feet, the trailing foot joining on the last stone.
+
+Coordinates are the agent frame the designer sees (+Y up, +Z the initial forward, +X the
+initial left; metres). Walking keyframes come in pairs: the swing foot lifted half-way, then
+landed; the pelvis sits as high over the feet as the legs reach (:func:`pelvis_height`).
+This is a procedural baseline: it ignores obstacles between the start and the object.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import dataclass
+
+import numpy as np
+
+from freemotion.agents.builtin.catalog import Step, Style
+from freemotion.agents.builtin.posture import Posture
+
+#: Distance between successive footsteps along the path (m).
+STEP_M = 0.5
+#: Largest heading change per footstep (degrees) while walking / turning on the spot.
+TURN_WALKING_DEG = 40.0
+TURN_IN_PLACE_DEG = 60.0
+#: Half the lateral gap between the ankles when standing (m).
+FOOT_HALF_GAP = 0.09
+#: Standing: ankle height, pelvis height, ankle behind the pelvis, hip below/beside the pelvis,
+#: hip-to-ankle length (m; the SMPL-neutral rest pose of freemotion.body).
+ANKLE_Y = 0.081
+PELVIS_Y = 0.945
+ANKLE_BACK = 0.054
+HIP_DROP = 0.091
+HIP_SIDE = 0.071
+LEG_M = 0.775
+#: Fraction of the leg length used at most (knees never locked).
+LEG_REACH = 0.97
+#: Ankle lift above the higher of the two ground heights during a swing (m).
+SWING_LIFT = 0.14
+#: The foot's centre lies this far ahead of the ankle (m): stones are aimed at with it.
+FOOT_CENTRE_AHEAD = 0.06
+#: Sitting: ankles this far in front of the seat point; the pelvis joint this high above the
+#: seat surface (m).
+SIT_FEET_AHEAD = 0.42
+SEAT_CLEARANCE = 0.10
+#: Reaching: stand this far from the object, the right shoulder in line with it (m).
+REACH_STAND = 0.36
+SHOULDER_SIDE = 0.17
+#: Lying: head to pelvis along the body (m); sit this far in from the bed's side edge.
+HEAD_TO_PELVIS = 0.58
+EDGE_IN = 0.18
+
+_VEC = r"\[([^\]]+)\]"
+_CONTACT = re.compile(r"\b(pelvis|head|right_fingers|left_fingers)\b must (?:touch|reach|be at|"
+                      r"rest on) the point " + _VEC, re.IGNORECASE)
+_APPROACH = re.compile(r"approach from the direction " + _VEC, re.IGNORECASE)
+_FEET = re.compile(r"feet toward the direction " + _VEC, re.IGNORECASE)
+_WIDE = re.compile(r"(\d+(?:\.\d+)?) m wide", re.IGNORECASE)
+_MATTRESS = re.compile(r"mattress top (?:is )?at y = (-?\d+(?:\.\d+)?)", re.IGNORECASE)
+_STONE = re.compile(r"\bstone (\d+) (?:at|is at|:)\s*" + _VEC, re.IGNORECASE)
+
+Vec = tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class TaskHint:
+    """What the builtin planner understood of a task text (agent frame, metres)."""
+
+    joint: str | None = None
+    point: Vec | None = None
+    approach: Vec | None = None
+    feet_toward: Vec | None = None
+    width: float | None = None
+    mattress_y: float | None = None
+    stones: tuple[Vec, ...] = ()
+
+    @property
+    def usable(self) -> bool:
+        return bool(self.stones) or (self.joint is not None and self.point is not None)
+
+
+def _vec(text: str) -> Vec:
+    values = [float(v) for v in text.split(",")]
+    if len(values) != 3:
+        raise ValueError(f"expected [x, y, z], got [{text}]")
+    return (values[0], values[1], values[2])
+
+
+def parse_hint(text: str | None) -> TaskHint:
+    """The contact pair, directions and stones of a task text (missing pieces are None)."""
+    if not text:
+        return TaskHint()
+    contact = _CONTACT.search(text)
+    approach, feet = _APPROACH.search(text), _FEET.search(text)
+    wide, mattress = _WIDE.search(text), _MATTRESS.search(text)
+    stones = sorted(((int(m.group(1)), _vec(m.group(2))) for m in _STONE.finditer(text)))
+    return TaskHint(
+        joint=contact.group(1).lower() if contact else None,
+        point=_vec(contact.group(2)) if contact else None,
+        approach=_vec(approach.group(1)) if approach else None,
+        feet_toward=_vec(feet.group(1)) if feet else None,
+        width=float(wide.group(1)) if wide else None,
+        mattress_y=float(mattress.group(1)) if mattress else None,
+        stones=tuple(v for _, v in stones))
+
+
+# --- geometry on the ground plane (agent x = left, z = forward) -----------------------------
+def heading_of(v: np.ndarray) -> float:
+    """Heading (deg, to the left of +Z) of a horizontal agent-frame direction."""
+    return math.degrees(math.atan2(float(v[0]), float(v[2])))
+
+
+def forward_of(h: float) -> np.ndarray:
+    r = math.radians(h)
+    return np.array([math.sin(r), 0.0, math.cos(r)])
+
+
+def left_of(h: float) -> np.ndarray:
+    r = math.radians(h)
+    return np.array([math.cos(r), 0.0, -math.sin(r)])
+
+
+def wrap(deg: float) -> float:
+    return (deg + 180.0) % 360.0 - 180.0
+
+
+def _flat(v) -> np.ndarray:
+    a = np.array(v, dtype=float)
+    a[1] = 0.0
+    n = np.linalg.norm(a)
+    return a / n if n > 1e-9 else np.array([0.0, 0.0, 1.0])
+
+
+def pelvis_height(pelvis_xz: np.ndarray, ankles: list[np.ndarray], heading: float) -> float:
+    """Highest pelvis (agent y, m) over ``pelvis_xz`` from which every ankle in ``ankles`` is
+    within :data:`LEG_REACH` of the leg length, and no higher than standing on the highest one.
+
+    ``ankles`` are (x, y, z) agent points, left first when both are given."""
+    side = left_of(heading)
+    best = max(a[1] for a in ankles) - ANKLE_Y + PELVIS_Y - 0.005
+    for k, a in enumerate(ankles):
+        sign = 1.0 if (len(ankles) == 2 and k == 0) else -1.0 if len(ankles) == 2 else 0.0
+        hip = pelvis_xz + sign * HIP_SIDE * side
+        r = float(np.hypot(a[0] - hip[0], a[2] - hip[2]))
+        reach = LEG_REACH * LEG_M
+        v = math.sqrt(max(reach * reach - r * r, 0.25 * reach * reach))
+        best = min(best, a[1] + v + HIP_DROP)
+    return best
+
+
+class Walker:
+    """Footstep keyframes: the feet's state and the heading, one :class:`Step` pair per step."""
+
+    def __init__(self, tempo: float = 1.0):
+        self.feet = {"left": np.array([FOOT_HALF_GAP, ANKLE_Y, -ANKLE_BACK]),
+                     "right": np.array([-FOOT_HALF_GAP, ANKLE_Y, -ANKLE_BACK])}
+        self.heading = 0.0
+        self.planned_heading = 0.0  # the heading the builder has after the steps so far
+        self.steps: list[Step] = []
+        self.tempo = tempo
+        self.next_side = "right"
+        self.path = np.zeros(3)  # the centre-line point of the latest footstep (agent, y = 0)
+
+    def centre(self) -> np.ndarray:
+        """Ground point between the feet, moved to under the pelvis (agent x, 0, z)."""
+        c = (self.feet["left"] + self.feet["right"]) / 2 + ANKLE_BACK * forward_of(self.heading)
+        c[1] = 0.0
+        return c
+
+    def _yaw(self, heading: float) -> float:
+        yaw = wrap(heading - self.planned_heading)
+        self.planned_heading += yaw
+        return yaw
+
+    def step(self, side: str, ankle: np.ndarray, heading: float, text: str = "") -> None:
+        """Move the ``side`` ankle to ``ankle`` (agent point) and turn to ``heading``."""
+        other = "left" if side == "right" else "right"
+        start, stance = self.feet[side], self.feet[other]
+        stride = float(np.hypot(*(ankle - start)[[0, 2]]))
+        dt = round(self.tempo * min(0.6, 0.3 + 0.2 * stride / STEP_M), 3)
+        s, o = side[0], other[0]
+        mid_h = self.heading + wrap(heading - self.heading) / 2
+        swing = (start + ankle) / 2
+        swing[1] = max(start[1], ankle[1], stance[1]) + SWING_LIFT
+        pel = stance * 0.65 + swing * 0.35 + ANKLE_BACK * forward_of(mid_h)
+        pel[1] = pelvis_height(pel, [stance], mid_h)
+        places = ((f"{other}_ankle", tuple(stance)), (f"{side}_ankle", tuple(swing)))
+        lift = Posture({f"hip_{s}": 25, f"knee_{s}": 55, f"hip_{o}": -3, f"knee_{o}": 5,
+                        f"sh_{o}": 15, f"sh_{s}": -12, "elb_l": 15, "elb_r": 15, "spine": 3},
+                       anchor=None, yaw=self._yaw(mid_h),
+                       place=(("pelvis", tuple(pel)),) + places)
+        self.steps.append(Step(lift, dt, text or f"The {side} foot lifts and swings toward its "
+                               "next footstep while the other leg supports the body"))
+        self.feet[side] = np.asarray(ankle, dtype=float)
+        self.heading = heading
+        both = [self.feet["left"], self.feet["right"]]
+        pel = (both[0] + both[1]) / 2 + ANKLE_BACK * forward_of(heading)
+        pel[1] = pelvis_height(pel, both, heading)
+        land = Posture({f"hip_{s}": 18, f"knee_{s}": 5, f"hip_{o}": -12, f"knee_{o}": 10,
+                        f"sh_{o}": 18, f"sh_{s}": -18, "elb_l": 15, "elb_r": 15, "spine": 3},
+                       anchor=None, yaw=self._yaw(heading),
+                       place=(("pelvis", tuple(pel)), ("left_ankle", tuple(both[0])),
+                              ("right_ankle", tuple(both[1]))))
+        self.steps.append(Step(land, dt, f"The {side} foot lands on its footstep and the weight "
+                               "moves between both feet"))
+        self.next_side = other
+
+    def foot_spot(self, side: str, centre: np.ndarray, heading: float, ground: float = 0.0,
+                  half_gap: float = FOOT_HALF_GAP) -> np.ndarray:
+        sign = 1.0 if side == "left" else -1.0
+        p = centre + sign * half_gap * left_of(heading) - ANKLE_BACK * forward_of(heading)
+        p[1] = ground + ANKLE_Y
+        return p
+
+    def walk_to(self, goal: np.ndarray, final_heading: float) -> None:
+        """Walk the pelvis' ground point to ``goal`` (agent x, z) and end facing
+        ``final_heading`` with the feet side by side.
+
+        Successive footsteps are :data:`STEP_M` apart along the path (less while turning by
+        more than :data:`TURN_WALKING_DEG`); at the goal the feet step around it by up to
+        :data:`TURN_IN_PLACE_DEG` each until the heading is reached, then close."""
+        goal = np.array([goal[0], 0.0, goal[2]])
+        for _ in range(40):
+            to_goal = goal - self.path
+            dist = float(np.hypot(to_goal[0], to_goal[2]))
+            if dist < 0.08:
+                break
+            turn = wrap(heading_of(to_goal) - self.heading)
+            h = self.heading + float(np.clip(turn, -TURN_WALKING_DEG, TURN_WALKING_DEG))
+            advance = min(STEP_M, dist) if abs(turn) <= TURN_WALKING_DEG else min(0.25, dist)
+            self.path = self.path + advance * forward_of(h)
+            side = self.next_side
+            self.step(side, self.foot_spot(side, self.path, h), h,
+                      f"The humanoid walks toward the target; the {side} foot steps forward")
+        self.path = goal
+        turn = wrap(final_heading - self.heading)
+        if abs(turn) >= 5:
+            self.next_side = "left" if turn > 0 else "right"  # lead with the foot on that side
+        for _ in range(8):
+            turn = wrap(final_heading - self.heading)
+            if abs(turn) < 5:
+                break
+            h = self.heading + float(np.clip(turn, -TURN_IN_PLACE_DEG, TURN_IN_PLACE_DEG))
+            side = self.next_side
+            self.step(side, self.foot_spot(side, goal, h), h,
+                      f"The humanoid turns on the spot; the {side} foot steps around")
+        for _ in range(2):
+            side = self.next_side
+            spot = self.foot_spot(side, goal, final_heading)
+            if np.linalg.norm(spot - self.feet[side]) > 0.03:
+                self.step(side, spot, final_heading,
+                          f"The {side} foot closes beside the other; the humanoid stands")
+            else:
+                self.next_side = "left" if side == "right" else "right"
+
+
+def _sit(hint: TaskHint, w: Walker) -> None:
+    seat = np.array(hint.point)
+    front = _flat(hint.approach if hint.approach is not None else w.centre() - seat)
+    h = heading_of(front)
+    stand = seat + SIT_FEET_AHEAD * front
+    w.walk_to(stand, h)
+    feet = (("left_ankle", tuple(w.feet["left"])), ("right_ankle", tuple(w.feet["right"])))
+    target = seat + np.array([0.0, SEAT_CLEARANCE, 0.0])
+    now = w.centre() + np.array([0.0, PELVIS_Y, 0.0])
+    half = (now + target) / 2 + np.array([0.0, -0.03, 0.0])
+    w.steps.append(Step(Posture({"hip_l": 45, "hip_r": 45, "knee_l": 50, "knee_r": 50,
+                                 "spine": 25, "sh_l": 30, "sh_r": 30}, anchor=None,
+                                place=(("pelvis", tuple(half)),) + feet), 0.8,
+                        "The humanoid bends the knees and hips, leans forward and lowers the "
+                        "pelvis back toward the seat"))
+    sit = {"hip_l": 85, "hip_r": 85, "knee_l": 90, "knee_r": 90, "sh_l": 15, "sh_r": 15,
+           "elb_l": 30, "elb_r": 30}
+    w.steps.append(Step(Posture({**sit, "spine": 12}, anchor=None,
+                                place=(("pelvis", tuple(target)),) + feet), 0.9,
+                        "The humanoid sits down with the pelvis on the seat, hands on the thighs"))
+    w.steps.append(Step(Posture(sit, anchor=None, place=(("pelvis", tuple(target)),) + feet),
+                        0.8, "The humanoid sits upright on the seat and rests"))
+
+
+def _reach(hint: TaskHint, w: Walker) -> None:
+    point = np.array(hint.point)
+    away = _flat(hint.approach if hint.approach is not None else w.centre() - point)
+    h = heading_of(-away)
+    stand = point + REACH_STAND * away + SHOULDER_SIDE * left_of(h)
+    w.walk_to(stand, h)
+    lean = float(np.clip((1.2 - point[1]) * 60.0, 0.0, 35.0))
+    shoulder = w.centre() + np.array([0.0, 1.39, 0.0]) - SHOULDER_SIDE * left_of(h)
+    halfway = (shoulder + point) / 2 + np.array([0.0, 0.05, 0.0]) - 0.1 * forward_of(h)
+    feet = (("left_ankle", tuple(w.feet["left"])), ("right_ankle", tuple(w.feet["right"])))
+    w.steps.append(Step(Posture({"sh_r": 60, "elb_r": 40, "spine": lean * 0.5, "knee_l": 5,
+                                 "knee_r": 5}, anchor="left",
+                                place=feet + (("right_fingers", tuple(halfway)),)), 0.7,
+                        "The right arm rises toward the object while the torso leans toward it"))
+    w.steps.append(Step(Posture({"sh_r": 80, "elb_r": 10, "spine": lean, "sh_l": -10,
+                                 "knee_l": 8, "knee_r": 8, "hip_l": 8, "hip_r": 8},
+                                anchor="left", place=feet + (("right_fingers", tuple(point)),)),
+                        0.6, "The right fingers touch the target point on the object"))
+    w.steps.append(Step(Posture({"sh_r": 80, "elb_r": 10, "spine": lean, "sh_l": -10,
+                                 "knee_l": 8, "knee_r": 8, "hip_l": 8, "hip_r": 8},
+                                anchor="left", place=feet + (("right_fingers", tuple(point)),)),
+                        0.5, "The right fingers stay on the target"))
+
+
+def _lie(hint: TaskHint, w: Walker) -> None:
+    head = np.array(hint.point)
+    toward = _flat(hint.feet_toward if hint.feet_toward is not None else w.centre() - head)
+    side = _flat(hint.approach if hint.approach is not None else np.cross(toward, [0, 1.0, 0]))
+    half_w = (hint.width or 1.0) / 2
+    top = hint.mattress_y if hint.mattress_y is not None else head[1] - 0.1
+    edge = head + HEAD_TO_PELVIS * toward + (half_w - EDGE_IN) * side
+    h = heading_of(side)
+    w.walk_to(edge + SIT_FEET_AHEAD * side, h)
+    feet = (("left_ankle", tuple(w.feet["left"])), ("right_ankle", tuple(w.feet["right"])))
+    seat = np.array([edge[0], top + SEAT_CLEARANCE, edge[2]])
+    w.steps.append(Step(Posture({"hip_l": 80, "hip_r": 80, "knee_l": 90, "knee_r": 90,
+                                 "spine": 15, "sh_l": -20, "sh_r": -20}, anchor=None,
+                                place=(("pelvis", tuple(seat)),) + feet), 1.0,
+                        "The humanoid sits down on the edge of the bed, hands beside the hips"))
+    yaw = wrap(heading_of(toward) - w.heading)
+    w.steps.append(Step(Posture({"sh_l": 5, "sh_r": 5}, anchor=None, pitch=-88.0,
+                                feet_follow=True, lift=top, yaw=yaw,
+                                place=(("head", (float(head[0]), float("nan"),
+                                                 float(head[2]))),)), 1.3,
+                        "The pelvis tilts 88 degrees backward: the humanoid swings the legs "
+                        "onto the bed and lies on its back, head on the pillow"))
+    w.steps.append(Step(Posture({"sh_l": 5, "sh_r": 5}, anchor=None, pitch=-88.0,
+                                feet_follow=True, lift=top,
+                                place=(("head", (float(head[0]), float("nan"),
+                                                 float(head[2]))),)), 0.8,
+                        "The pelvis tilts 88 degrees backward: the humanoid rests lying on the "
+                        "bed"))
+
+
+def _stones(hint: TaskHint, w: Walker) -> None:
+    prev = np.zeros(3)
+    last = len(hint.stones) - 1
+    for i, c in enumerate(hint.stones):
+        c = np.array(c)
+        h = heading_of(c - prev) if np.hypot(*(c - prev)[[0, 2]]) > 1e-6 else w.heading
+        side = w.next_side
+        sign = 1.0 if side == "left" else -1.0
+        ankle = c - FOOT_CENTRE_AHEAD * forward_of(h) + sign * 0.05 * left_of(h)
+        ankle[1] = c[1] + ANKLE_Y
+        w.step(side, ankle, h, f"The {side} foot steps onto stone {i + 1}")
+        if i == last:
+            other = w.next_side
+            s2 = 1.0 if other == "left" else -1.0
+            spot = c - FOOT_CENTRE_AHEAD * forward_of(h) + s2 * 0.13 * left_of(h)
+            spot[1] = c[1] + ANKLE_Y
+            w.step(other, spot, h, f"The {other} foot joins on the last stone")
+        prev = c
+
+
+def plan_task(motion: str, style: Style, hint: TaskHint) -> list[Step] | None:
+    """Keyframe steps for ``motion`` under ``hint``, or None when the hint does not apply
+    (the catalogue's own steps are used then)."""
+    w = Walker()  # the style's tempo is applied to every step below
+    if hint.stones:
+        _stones(hint, w)
+    elif hint.joint == "pelvis" and hint.point is not None and motion == "sit":
+        _sit(hint, w)
+    elif hint.joint == "head" and hint.point is not None and motion == "lie down":
+        _lie(hint, w)
+    elif hint.joint in ("right_fingers",) and hint.point is not None and motion == "reach":
+        _reach(hint, w)
+    else:
+        return None
+    return [style.apply(s, i) for i, s in enumerate(w.steps)]
