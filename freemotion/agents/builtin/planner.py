@@ -276,7 +276,13 @@ class BuiltinPlanner(ChatModel):
             return None
         if len(issued) >= 2:
             return None
-        rotation = (0.0, 0.0, 0.0) if rotated else (round(pitch, 1), round(yaw, 1), 0.0)
+        # The command's rotation vector is about the fixed agent axes: a tilt is about the
+        # body's own left axis (from the hips), a turn about +Y.
+        side = current["left_hip"] - current["right_hip"]
+        side[1] = 0.0
+        side = side / max(float(np.linalg.norm(side)), 1e-9)
+        rotation = (0.0, 0.0, 0.0) if rotated else tuple(
+            round(float(v), 1) for v in pitch * side + np.array([0.0, yaw, 0.0]))
         movement = tuple(round(float(v), 3) for v in error)
         support = tuple(f"{s}_ankle" for s in ("left", "right")
                         if current[f"{s}_ankle"][1] < PLANTED_ANKLE_M)

@@ -329,19 +329,25 @@ def _lie(hint: TaskHint, w: Walker) -> None:
                                  "spine": 15, "sh_l": -20, "sh_r": -20}, anchor=None,
                                 place=(("pelvis", tuple(seat)),) + feet), 1.0,
                         "The humanoid sits down on the edge of the bed, hands beside the hips"))
+    # Turn on the edge and swing the legs onto the mattress (a yaw only: the animator's pelvis
+    # command applies one rotation, so the turn and the tilt back are separate keyframes),
+    # shifting the pelvis toward the bed's middle line, then lie back with the head on the
+    # target.
+    inward = head + HEAD_TO_PELVIS * toward + 0.35 * (half_w - EDGE_IN) * side
+    long_sit = np.array([inward[0], top + SEAT_CLEARANCE, inward[2]])
     yaw = wrap(heading_of(toward) - w.heading)
-    w.steps.append(Step(Posture({"sh_l": 5, "sh_r": 5}, anchor=None, pitch=-88.0,
-                                feet_follow=True, lift=top, yaw=yaw,
-                                place=(("head", (float(head[0]), float("nan"),
-                                                 float(head[2]))),)), 1.3,
-                        "The pelvis tilts 88 degrees backward: the humanoid swings the legs "
-                        "onto the bed and lies on its back, head on the pillow"))
-    w.steps.append(Step(Posture({"sh_l": 5, "sh_r": 5}, anchor=None, pitch=-88.0,
-                                feet_follow=True, lift=top,
-                                place=(("head", (float(head[0]), float("nan"),
-                                                 float(head[2]))),)), 0.8,
-                        "The pelvis tilts 88 degrees backward: the humanoid rests lying on the "
-                        "bed"))
+    w.steps.append(Step(Posture({"hip_l": 85, "hip_r": 85, "knee_l": 10, "knee_r": 10,
+                                 "ankle_l": 0, "ankle_r": 0, "spine": 5, "sh_l": -20,
+                                 "sh_r": -20}, anchor=None, yaw=yaw,
+                                place=(("pelvis", tuple(long_sit)),)), 1.2,
+                        "The humanoid turns on the bed and swings the legs onto the mattress, "
+                        "sitting with the legs stretched toward the foot end"))
+    lie = Posture({"sh_l": 5, "sh_r": 5}, anchor=None, pitch=-88.0, feet_follow=True, lift=top,
+                  place=(("head", (float(head[0]), float("nan"), float(head[2]))),))
+    w.steps.append(Step(lie, 1.2, "The pelvis tilts 88 degrees backward: the humanoid lies "
+                        "back on the bed, head on the pillow, legs straight"))
+    # The tilt sentence is read as a rotation from the current posture: said once only.
+    w.steps.append(Step(lie, 0.8, "The humanoid rests lying on its back on the bed"))
 
 
 def _stones(hint: TaskHint, w: Walker) -> None:
