@@ -14,7 +14,7 @@ def _task_command(task: str):
         llm: str = typer.Option(None, "--llm", help="Model spec (default: configured, else "
                                 "builtin)."),
         trials: int = typer.Option(None, "--trials", help="HSI trials per task / stepping-stone "
-                                   "runs per d (default: builtin 8 / 2, a real model 40 / 5)."),
+                                   "runs per d (default: builtin 10 / 2, a real model 40 / 5)."),
         out: str = typer.Option(None, "--out", help=f"Task folder (default runs/task-{task})."),
         cases: str = typer.Option(None, "--cases", help="Comma-separated case names, labels or "
                                   "groups (default: all)."),

@@ -18,6 +18,7 @@ import json
 import os
 import time
 import traceback
+import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -146,12 +147,14 @@ def run_case(case: Case, folder: Path, settings: RunSettings, *, spec: str, buil
                                    no_cache=settings.no_cache, scene=scene.parts(),
                                    progress=(lambda line: say("keyframes", line)) if say
                                    else None)
-        result = generate(case.instruction, llm=spec, scene=scene, out=folder,
-                          tracker=settings.tracker, resume=any(folder.iterdir()),
-                          max_keyframes=case.max_keyframes, seed=case.seed,
-                          temperature=settings.temperature, ablation=settings.ablation,
-                          task=case.task, preview=settings.preview, no_cache=settings.no_cache,
-                          progress=say)
+        with warnings.catch_warnings():  # e.g. scipy's gimbal-lock notes of the BVH export
+            warnings.simplefilter("ignore", UserWarning)
+            result = generate(case.instruction, llm=spec, scene=scene, out=folder,
+                              tracker=settings.tracker, resume=any(folder.iterdir()),
+                              max_keyframes=case.max_keyframes, seed=case.seed,
+                              temperature=settings.temperature, ablation=settings.ablation,
+                              task=case.task, preview=settings.preview,
+                              no_cache=settings.no_cache, progress=say)
         row.update(status="done", **result_summary(folder, result.report))
         if evaluate is not None:
             row["evaluation"] = evaluate(case, folder, result.report)
