@@ -1,0 +1,118 @@
+"""The cases of the four tasks, the task texts, and the builtin planner's use of them."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from freemotion.agents.builtin import BuiltinPlanner, CatalogueError, recognise
+from freemotion.agents.builtin.taskplan import parse_hint
+from freemotion.body.frames import agent_to_mj, mj_to_agent
+from freemotion.body.pose import Pose
+from freemotion.body.skeleton import SKELETON
+from freemotion.motion.clip import Clip
+from freemotion.physics.scene import Scene
+from freemotion.tasks.cases import TaskError, select
+from freemotion.tasks.hsi import HSI_TASKS, PAPER_TRIALS, POOL_SIZE, hsi_cases, object_pool
+from freemotion.tasks.metrics import SUCCESS_DISTANCE_M, stepping_metrics
+from freemotion.tasks.stepping import SETTINGS, distances, stepping_case
+from freemotion.tasks.suite import task_cases
+from freemotion.tasks.synthesis import style_cases, synthesis_cases
+
+PLANNER = BuiltinPlanner()
+
+
+def test_synthesis_and_style_have_the_papers_cases():
+    syn = synthesis_cases()
+    assert [c.label for c in syn if c.group == "humanact12"][:3] == ["Warm up", "Walk", "Run"]
+    assert sum(c.group == "humanact12" for c in syn) == 12
+    sports = [c for c in syn if c.group == "olympic"]
+    assert len(sports) == 22 and all(c.instruction.startswith("A person") for c in sports)
+    sty = style_cases()
+    assert len(sty) == 24 and {c.group for c in sty} == {"Jump", "Walk", "Stand"}
+    for c in sty:  # the builtin recognises every style prompt with the intended style
+        motion, style = recognise(c.instruction)
+        assert style.name == c.label and motion.name == c.group.lower()
+
+
+def test_sports_outside_the_catalogue_are_refused_and_synonyms_are_explicit():
+    by = {c.label: c for c in synthesis_cases()}
+    for sport in ("Skateboarding", "Ballet", "Fencing", "Lay up", "Tennis"):
+        with pytest.raises(CatalogueError):
+            recognise(by[sport].instruction)
+    assert recognise(by["Javelin throw"].instruction)[0].name == "throw"
+    assert recognise(by["Long jump"].instruction)[0].name == "jump"
+    assert recognise(by["Football"].instruction)[0].name == "kick"
+
+
+def test_select_by_name_label_or_group():
+    cases = synthesis_cases()
+    assert [c.name for c in select(cases, "walk,Boxing")] == ["walk", "boxing", "olympic_boxing"]
+    assert len(select(cases, "olympic")) == 22
+    with pytest.raises(TaskError, match="no case named"):
+        select(cases, "moonwalk")
+
+
+@pytest.mark.parametrize("task", list(HSI_TASKS))
+def test_hsi_pools_hold_distinct_objects_and_trials_vary(task):
+    pool = object_pool(task)
+    assert len(pool) == POOL_SIZE >= 20
+    keys = {(g[-1].kind, tuple(sorted(g[-1].dims.items()))) for g in pool}
+    assert len(keys) == POOL_SIZE
+    assert {g[-1].kind for g in pool} <= set(HSI_TASKS[task].kinds)
+    cases = hsi_cases(task, 40)
+    assert len(cases) == PAPER_TRIALS
+    starts = {c.meta["start_distance_m"] for c in cases}
+    assert len(starts) >= 38 and min(starts) > 0.5
+    c = cases[3]
+    scene = Scene.from_dict(c.scene)
+    target = scene.targets[c.meta["target_name"]]
+    assert np.allclose(target, c.meta["target"])
+    hint = parse_hint(c.task)  # the designer is told the pair in the agent frame
+    assert hint.joint == HSI_TASKS[task].joint
+    assert np.allclose(hint.point, mj_to_agent(target), atol=1e-3)
+    assert hint.approach is not None
+
+
+def _plan_clip(case) -> tuple[Clip, list[Pose]]:
+    _, _, _, poses = PLANNER._plan(case.instruction, 0, 1.0, case.task)
+    return Clip.from_poses([Pose.standing()] + poses, fps=20.0), poses
+
+
+@pytest.mark.parametrize("task", list(HSI_TASKS))
+def test_builtin_plans_the_contact_from_the_task_text(task):
+    for case in hsi_cases(task, 3):
+        _, poses = _plan_clip(case)
+        joint = SKELETON.index[HSI_TASKS[task].joint]
+        end = PLANNER.builder.km.joint_positions(poses[-1])[joint]
+        assert np.linalg.norm(end - np.array(case.meta["target"])) < SUCCESS_DISTANCE_M * 0.75
+        assert len(poses) <= case.max_keyframes
+
+
+def test_stepping_cases_follow_the_settings_and_the_builtin_steps_on_every_stone():
+    assert [s.key for s in SETTINGS][:2] == ["flat_phi0", "flat_phi20"]
+    assert distances("0.4:1.0:0.2") == [0.4, 0.6, 0.8, 1.0]
+    assert distances("0.5,0.45") == [0.45, 0.5]
+    single = next(s for s in SETTINGS if s.key == "single_theta50")
+    steps = single.steps(0.6)
+    assert [th for _, th, _ in steps] == [0, 0, 50, 0, 0]
+    for key in ("flat_phi20", "continuous_theta-50", "spiral_theta30"):
+        s = next(x for x in SETTINGS if x.key == key)
+        case = stepping_case(s, 0.6, 0)
+        scene = Scene.from_dict(case.scene)
+        hint = parse_hint(case.task)
+        tops = [scene.targets[f"stone{i}"] for i in range(1, len(hint.stones) + 1)]
+        assert np.allclose(agent_to_mj(np.array(hint.stones)), tops, atol=1e-3)
+        clip, _ = _plan_clip(case)
+        m = stepping_metrics(clip, scene)
+        assert m["success"], (key, m)
+
+
+def test_default_sizes_depend_on_the_model():
+    assert len(task_cases("hsi", builtin=True)) == 3 * 10
+    assert len(task_cases("hsi", builtin=False)) == 3 * 40
+    builtin = task_cases("stepping-stones", builtin=True)
+    assert {c.meta["run"] for c in builtin} == {0, 1}
+    paper = task_cases("stepping-stones", builtin=False)
+    assert {c.meta["run"] for c in paper} == set(range(5))
+    assert min(c.meta["d"] for c in paper) == 0.4 and max(c.meta["d"] for c in paper) == 1.5

@@ -1,0 +1,117 @@
+"""The task commands end to end with the builtin planner (small cases), resume, compare."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+from freemotion.cli import app
+from freemotion.tasks import runner
+from freemotion.tasks.suite import run_task
+from tests.llm.conftest import clean_env  # noqa: F401  (autouse fixture)
+
+#: Small pictures keep the runs fast; the builtin planner reads coordinates only.
+SIZE = 32
+
+
+@pytest.fixture(scope="module")
+def synthesis_dir(tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("synthesis")
+    run_task("synthesis", out=out, llm="builtin", cases="phone,ballet", tracker="none",
+             image_size=SIZE, progress=False)
+    return out
+
+
+def test_synthesis_runs_the_catalogue_and_skips_the_rest(synthesis_dir):
+    data = json.loads((synthesis_dir / "table.json").read_text())
+    rows = {r["name"]: r for r in data["rows"]}
+    assert rows["phone"]["status"] == "done" and rows["phone"]["keyframes"] >= 2
+    assert set(rows["phone"]["plausibility"]) == {"kinematic"}
+    assert rows["olympic_ballet"] == {**rows["olympic_ballet"], "status": "skipped",
+                                      "reason": "not in the builtin catalogue"}
+    assert not (synthesis_dir / "olympic_ballet" / "motion.npz").exists()  # no fake motion
+    for f in ("keyframes.json", "transcript.jsonl", "motion.npz", "motion.bvh", "viewer.html",
+              "report.json", "case.json"):
+        assert (synthesis_dir / "phone" / f).exists()
+    md = (synthesis_dir / "table.md").read_text()
+    assert "| Phone | done | phone |" in md and "not in the builtin catalogue" in md
+
+
+def test_finished_cases_are_skipped_and_interrupted_ones_resumed(synthesis_dir, monkeypatch):
+    calls = []
+    real = runner.run_case
+    monkeypatch.setattr(runner, "run_case", lambda *a, **k: calls.append(a[0].name)
+                        or real(*a, **k))
+    run_task("synthesis", out=synthesis_dir, llm="builtin", cases="phone,ballet",
+             tracker="none", image_size=SIZE, progress=False)
+    assert calls == []  # both rows were read back
+    # An interrupted case: keyframes done, nothing after → resumed, not redone.
+    phone = synthesis_dir / "phone"
+    for f in ("case.json", "motion_kinematic.npz", "motion.npz", "report.json"):
+        (phone / f).unlink()
+    before = (phone / "transcript.jsonl").read_text()
+    run_task("synthesis", out=synthesis_dir, llm="builtin", cases="phone", tracker="none",
+             image_size=SIZE, progress=False)
+    assert calls == ["phone"] and (phone / "motion.npz").exists()
+    assert (phone / "transcript.jsonl").read_text() == before  # no model request again
+
+
+def test_style_with_the_sampling_tracker(tmp_path):
+    data = run_task("style", out=tmp_path, llm="builtin", cases="stand_happy",
+                    tracker="sampling", image_size=SIZE, progress=False)
+    (row,) = data["rows"]
+    assert row["status"] == "done" and row["tracker"] == "sampling"
+    assert set(row["plausibility"]) == {"kinematic", "tracked"}
+    assert {"penetration_mm", "float_mm", "skating_mm"} <= set(row["plausibility"]["tracked"])
+    assert (tmp_path / "stand_happy" / "motion_tracked.npz").exists()
+    assert "| happy |" in (tmp_path / "table.md").read_text()
+
+
+def test_hsi_cli_json_reports_success_rate_and_contact_error(tmp_path):
+    result = CliRunner().invoke(app, ["task", "hsi", "--llm", "builtin", "--trials", "1",
+                                      "--cases", "sit_000", "--tracker", "none", "--out",
+                                      str(tmp_path), "--image-size", str(SIZE), "--json"])
+    assert result.exit_code == 0, result.output
+    data = json.loads(result.output)
+    sit = data["tasks"]["sit"]
+    assert sit["clip"] == "kinematic" and sit["success_rate"] == 1.0
+    assert sit["contact_error_m"] < 0.15
+    assert data["overall"]["success_rate"] == 1.0
+    assert "Ours (builtin, kinematic)" in (tmp_path / "table.md").read_text()
+
+
+def test_stepping_stones_one_setting(tmp_path):
+    data = run_task("stepping-stones", out=tmp_path, llm="builtin", trials=1,
+                    cases="flat_phi0", distances="0.6", tracker="none", image_size=SIZE,
+                    progress=False)
+    s = data["settings"]["flat_phi0"]
+    assert s["d_all"] == 0.6 and s["d_any"] == 0.6
+    (row,) = data["rows"]
+    assert row["evaluation"]["stones_reached"] == row["evaluation"]["n_stones"] == 5
+    assert "| &nbsp;&nbsp;Φ = 0 | 1.45, 1.50 | 1.40, 1.45 | 0.60, 0.60 |" in \
+        (tmp_path / "table.md").read_text()
+
+
+def test_compare_writes_the_voting_page_with_both_videos(synthesis_dir, tmp_path):
+    import shutil
+
+    other = tmp_path / "other"
+    shutil.copytree(synthesis_dir, other)
+    out = tmp_path / "cmp"
+    result = CliRunner().invoke(app, ["compare", str(synthesis_dir), str(other), "--out",
+                                      str(out), "--json"])
+    assert result.exit_code == 0, result.output
+    data = json.loads(result.output)
+    assert data["cases"] == ["phone"]  # the skipped sport has no motion to show
+    page = (out / "index.html").read_text()
+    assert 'src="videos/phone_1.' in page and 'src="videos/phone_2.' in page
+    assert 'type="radio" name="phone" value="1"' in page and "new Blob(" in page
+    assert "Download votes as JSON" in page and "http" not in page.replace(
+        "playsinline", "")
+    videos = sorted(p.name for p in (out / "videos").iterdir())
+    assert len(videos) == 3  # the two videos and the side-by-side one
+    assert (synthesis_dir / "phone" / "preview.mp4").exists() or \
+        (synthesis_dir / "phone" / "preview.gif").exists()  # rendered on demand
