@@ -85,6 +85,8 @@ def register(app: typer.Typer, *, bench_app: typer.Typer, eval_app: typer.Typer)
         out: str = typer.Option(None, "--out", help="Output folder (default DIR_A/compare-B)."),
         cases: str = typer.Option(None, "--cases", help="Comma-separated case names."),
         seed: int = typer.Option(0, "--seed", help="Seed of the left/right order."),
+        embed: bool = typer.Option(False, "--embed", help="Videos inside index.html (one "
+                                   "file)."),
         as_json: bool = typer.Option(False, "--json"),
     ) -> None:
         """Two task runs side by side per case and an offline voting page (index.html)."""
@@ -99,7 +101,7 @@ def register(app: typer.Typer, *, bench_app: typer.Typer, eval_app: typer.Typer)
         try:
             result = compare_runs(dir_a, dir_b, target,
                                   cases=[c.strip() for c in cases.split(",")] if cases else None,
-                                  seed=seed, progress=None if as_json else
+                                  seed=seed, embed=embed, progress=None if as_json else
                                   (lambda name: console.print(f"case {name}")))
         except (CompareError, OSError) as e:
             console.print(f"[red]error:[/red] {e}")

@@ -67,6 +67,13 @@ def _caption(text: str, width: int, height: int = 36) -> np.ndarray:
     return np.asarray(img)
 
 
+def _data_uri(path: Path) -> str:
+    import base64
+
+    kind = "image/gif" if path.suffix == ".gif" else "video/mp4"
+    return f"data:{kind};base64," + base64.b64encode(path.read_bytes()).decode("ascii")
+
+
 def side_by_side(left: Path, right: Path, out: Path, caption: str, fps: float = 20.0) -> Path:
     """One video: ``left`` and ``right`` next to each other, ``caption`` above; the shorter one
     holds its last frame."""
@@ -149,9 +156,10 @@ _CASE = """<div class="case"><div class="prompt"><b>{i}.</b> {prompt}</div>
 
 def compare_runs(dir_a: str | Path, dir_b: str | Path, out: str | Path, *,
                  cases: list[str] | None = None, seed: int = 0, side_by_side_videos: bool = True,
-                 progress=None) -> dict:
+                 embed: bool = False, progress=None) -> dict:
     """Build the comparison of two task folders in ``out`` (see the module docstring).
 
+    ``embed``: put the videos into the page as data URIs (one file to send to volunteers).
     Returns ``{"cases": [...], "page": path, "order": {case: ["A", "B"] or ["B", "A"]}}``.
     Raises :class:`CompareError` when the two folders share no finished case."""
     a_dir, b_dir, out = Path(dir_a), Path(dir_b), Path(out)
@@ -184,8 +192,9 @@ def compare_runs(dir_a: str | Path, dir_b: str | Path, out: str | Path, *,
         if side_by_side_videos:
             side_by_side(va, vb, videos / f"{name}{'.gif' if va.suffix == '.gif' else '.mp4'}",
                          f"{prompt}    (left: A = {a_dir.name}, right: B = {b_dir.name})")
+        srcs = [_data_uri(v) if embed else f"videos/{v.name}" for v in shown]
         blocks.append(_CASE.format(i=i + 1, prompt=html.escape(prompt), name=html.escape(name),
-                                   v1=f"videos/{shown[0].name}", v2=f"videos/{shown[1].name}"))
+                                   v1=srcs[0], v2=srcs[1]))
     page = out / "index.html"
     page.write_text(_PAGE.format(px=VIDEO_PX, cases="\n".join(blocks),
                                  order=json.dumps(order),

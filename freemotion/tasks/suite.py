@@ -23,6 +23,20 @@ from freemotion.tasks.tables import TABLES
 
 TABLE_JSON = "table.json"
 TABLE_MD = "table.md"
+#: The settings a task folder was made with (a folder never mixes runs of different settings).
+SETTINGS_FILE = "task.json"
+
+
+def _check_folder(folder: Path, settings: dict) -> None:
+    path = folder / SETTINGS_FILE
+    if path.exists():
+        old = json.loads(path.read_text())
+        diff = {k: (old.get(k), v) for k, v in settings.items() if old.get(k) != v}
+        if diff:
+            said = ", ".join(f"{k} {a!r} → {b!r}" for k, (a, b) in diff.items())
+            raise TaskError(f"{folder} holds runs made with other settings ({said}); choose "
+                            "another --out for these settings")
+    path.write_text(json.dumps(settings, indent=2))
 
 
 def _kinematic(folder: Path):
@@ -151,6 +165,7 @@ def run_task(task: str, *, out: str | Path, llm: str | None = None, trials: int 
     chosen = select(all_cases, cases)
     settings = RunSettings(llm=spec, tracker=tracker, ablation=ablation, image_size=image_size,
                            preview=preview, no_cache=no_cache)
+    _check_folder(folder, {"task": task, "llm": spec, "tracker": tracker, "ablation": ablation})
     t0 = time.perf_counter()
     if task == "stepping-stones":
         rows = _run_stepping(chosen, folder, settings, progress)

@@ -115,3 +115,20 @@ def test_compare_writes_the_voting_page_with_both_videos(synthesis_dir, tmp_path
     assert len(videos) == 3  # the two videos and the side-by-side one
     assert (synthesis_dir / "phone" / "preview.mp4").exists() or \
         (synthesis_dir / "phone" / "preview.gif").exists()  # rendered on demand
+
+
+def test_a_folder_never_mixes_settings(synthesis_dir):
+    from freemotion.tasks.cases import TaskError
+
+    with pytest.raises(TaskError, match="other settings.*tracker 'none' → 'sampling'"):
+        run_task("synthesis", out=synthesis_dir, llm="builtin", cases="phone",
+                 tracker="sampling", progress=False)
+
+
+def test_compare_can_embed_the_videos(synthesis_dir, tmp_path):
+    from freemotion.tasks.compare import compare_runs
+
+    result = compare_runs(synthesis_dir, synthesis_dir, tmp_path, embed=True,
+                          side_by_side_videos=False)
+    page = Path(result["page"]).read_text()
+    assert page.count('src="data:') == 2 and 'src="videos/' not in page
