@@ -15,6 +15,10 @@ It answers the two agents' prompts the way a multimodal model would, in their te
   movement when a joint cannot get there, pelvis movement with the planted feet as support
   points), or "Done" once every target is within :data:`TOLERANCE_M`.
 
+With a task text in the designer prompt ("Requirement of the task: …": a contact pair or
+stepping stones) the keyframes come from :mod:`.taskplan` instead: footsteps to the object or
+over the stones, then the contact.
+
 Nothing is shared with the session but text, so parsing, commands and IK are exercised for
 real. Variants and small amplitude changes come from the request's seed unless the temperature
 is 0. It is a baseline for a fixed catalogue, not an open-set model.
