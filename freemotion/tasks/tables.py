@@ -145,7 +145,7 @@ def style_table(rows: list[dict], info: dict) -> tuple[dict, str]:
                 p = r.get("plausibility", {})
                 clip = p.get("tracked") or p.get("kinematic") or {}
                 ok = r.get("tracking", {}).get("success")
-                cells.append(f"{'tracked' if ok else 'kinematic' if ok is None else 'fell'}, "
+                cells.append(f"{'tracked' if ok else 'kinematic' if ok is None else 'track failed'}, "
                              f"skate {_f(clip.get('skating_mm'))}")
         md.append(f"| {s} | " + " | ".join(cells) + f" | {_f(PAPER_STYLE[s], 2)} |")
     md += ["", "## Cases", ""] + _CASE_HEAD
