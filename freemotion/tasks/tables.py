@@ -93,12 +93,12 @@ def _header(title: str, info: dict, rows: list[dict]) -> list[str]:
               f"failed {c['failed']}) · wall time {_f(info.get('wall_s'), 0)} s", ""]
 
 
-def _case_line(r: dict, paper: float | None) -> str:
+def _case_line(r: dict, paper: float | None, key: str = "label") -> str:
     tr = r.get("tracking", {})
     b = r.get("builtin", {})
     motion = b.get("motion", "—") + (f" ({b['style']})" if b.get("style") not in (None, "neutral")
                                      else "")
-    return (f"| {r['label']} | {_status(r)} | {motion} | {r.get('keyframes', '—')} | "
+    return (f"| {r[key]} | {_status(r)} | {motion} | {r.get('keyframes', '—')} | "
             f"{_f(r.get('duration_s'))} | {_f(tr.get('success')) if tr else '—'} | "
             f"{_pl(r, 'kinematic')} | {_pl(r, 'tracked')} | {_f(paper, 0)} |")
 
@@ -149,7 +149,7 @@ def style_table(rows: list[dict], info: dict) -> tuple[dict, str]:
                              f"skate {_f(clip.get('skating_mm'))}")
         md.append(f"| {s} | " + " | ".join(cells) + f" | {_f(PAPER_STYLE[s], 2)} |")
     md += ["", "## Cases", ""] + _CASE_HEAD
-    md += [_case_line(r, None) for r in rows]
+    md += [_case_line(r, None, "name") for r in rows]
     md += plausibility_table(rows)
     return data, "\n".join(md) + "\n"
 
