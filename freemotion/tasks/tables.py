@@ -90,7 +90,8 @@ def _header(title: str, info: dict, rows: list[dict]) -> list[str]:
             f"model: `{info.get('llm')}` · tracker: `{info.get('tracker')}`"
             + (f" · ablation: `{info['ablation']}`" if info.get("ablation") else "")
             + f" · cases: {len(rows)} (done {c['done']}, skipped {c['skipped']}, "
-              f"failed {c['failed']}) · wall time {_f(info.get('wall_s'), 0)} s", ""]
+              f"failed {c['failed']}) · run time of the cases {_f(info.get('case_wall_s'), 0)} s "
+              f"(this call {_f(info.get('wall_s'), 0)} s)", ""]
 
 
 def _case_line(r: dict, paper: float | None, key: str = "label") -> str:
