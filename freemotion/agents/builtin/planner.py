@@ -15,6 +15,10 @@ It answers the two agents' prompts the way a multimodal model would, in their te
   movement when a joint cannot get there, pelvis movement with the planted feet as support
   points), or "Done" once every target is within :data:`TOLERANCE_M`.
 
+With a task text in the designer prompt ("Requirement of the task: …": a contact pair or
+stepping stones) the keyframes come from :mod:`.taskplan` instead: footsteps to the object or
+over the stones, then the contact.
+
 Nothing is shared with the session but text, so parsing, commands and IK are exercised for
 real. Variants and small amplitude changes come from the request's seed unless the temperature
 is 0. It is a baseline for a fixed catalogue, not an open-set model.
@@ -30,6 +34,7 @@ import numpy as np
 
 from freemotion.agents.builtin.catalog import CatalogueError, Step, plan_steps
 from freemotion.agents.builtin.posture import PostureBuilder
+from freemotion.agents.builtin.taskplan import parse_hint, plan_task
 from freemotion.agents.coordinates import format_vector, parse_joint_coordinates
 from freemotion.agents.spec import (
     DESCRIBED_PARTS,
@@ -62,6 +67,7 @@ PART_TARGETS: dict[str, tuple[str, ...]] = {
 
 _INSTRUCTION = re.compile(r"The motion needs to do is:\s*(.*?)\.\s*The current posture",
                           re.DOTALL)
+_TASK = re.compile(r"Requirement of the task:\s*(.*?)\s*The motion needs to do is:", re.DOTALL)
 _PART = re.compile(r"adjust the humanoid's (.+?) pose")
 _GENERAL = re.compile(r"The general target pose description is:\s*(.*?)\s*The partial "
                       r"description of his", re.DOTALL)
@@ -101,9 +107,12 @@ class BuiltinPlanner(ChatModel):
 
     # --- designer ----------------------------------------------------------------------------
     @lru_cache(maxsize=64)
-    def _plan(self, instruction: str, variant: int, jitter: float) -> tuple[str, str, list[Step],
-                                                                             list[Pose]]:
+    def _plan(self, instruction: str, variant: int, jitter: float, task: str = ""
+              ) -> tuple[str, str, list[Step], list[Pose]]:
         motion, style, steps = plan_steps(instruction, variant)
+        hint = parse_hint(task)
+        if hint.usable:  # a scene task: footsteps and contacts from the task text
+            steps = plan_task(motion.name, style, hint) or steps
         if jitter != 1.0:
             from dataclasses import replace
 
@@ -121,12 +130,14 @@ class BuiltinPlanner(ChatModel):
     def _designer(self, messages: Sequence[Message], params: GenerationParams) -> str:
         m = _INSTRUCTION.search(messages[0].text)
         instruction = m.group(1).strip() if m else ""
+        t = _TASK.search(messages[0].text)
         sampled = params.temperature is None or params.temperature > 0
         rng = np.random.default_rng(params.seed if sampled and params.seed is not None else 0)
         variant = int(rng.integers(0, 1 << 16)) if sampled else 0
         jitter = float(1.0 + 0.08 * rng.uniform(-1, 1)) if sampled else 1.0
         try:
-            motion, style, steps, poses = self._plan(instruction, variant, round(jitter, 4))
+            motion, style, steps, poses = self._plan(instruction, variant, round(jitter, 4),
+                                                     t.group(1) if t else "")
         except CatalogueError as e:
             raise LLMResponseError(str(e)) from None
         k = sum(1 for x in messages if x.role == "assistant"
@@ -269,7 +280,13 @@ class BuiltinPlanner(ChatModel):
             return None
         if len(issued) >= 2:
             return None
-        rotation = (0.0, 0.0, 0.0) if rotated else (round(pitch, 1), round(yaw, 1), 0.0)
+        # The command's rotation vector is about the fixed agent axes: a tilt is about the
+        # body's own left axis (from the hips), a turn about +Y.
+        side = current["left_hip"] - current["right_hip"]
+        side[1] = 0.0
+        side = side / max(float(np.linalg.norm(side)), 1e-9)
+        rotation = (0.0, 0.0, 0.0) if rotated else tuple(
+            round(float(v), 1) for v in pitch * side + np.array([0.0, yaw, 0.0]))
         movement = tuple(round(float(v), 3) for v in error)
         support = tuple(f"{s}_ankle" for s in ("left", "right")
                         if current[f"{s}_ankle"][1] < PLANTED_ANKLE_M)
