@@ -13,10 +13,18 @@ from pathlib import Path
 _REPO = Path(__file__).resolve().parents[1]
 
 
+#: Where the project's workspace keeps ``shared/`` when the checkout is elsewhere (a clone in a
+#: temporary folder, as CI makes).
+_WORKSPACE_SHARED = Path("/work/shared")
+
+
 def shared_dir() -> Path:
-    """``$FREEMOTION_SHARED_DIR``, else ``<repo>/../shared``."""
+    """``$FREEMOTION_SHARED_DIR``, else ``<repo>/../shared``, else the workspace's ``shared/``."""
     env = os.environ.get("FREEMOTION_SHARED_DIR")
-    return Path(env) if env else (_REPO.parent / "shared")
+    if env:
+        return Path(env)
+    beside = _REPO.parent / "shared"
+    return beside if beside.exists() or not _WORKSPACE_SHARED.exists() else _WORKSPACE_SHARED
 
 
 def cmu_dir() -> Path:
