@@ -177,7 +177,8 @@ def generate(
     # 1. keyframes (the agents save every step; a finished run is read back)
     with _stage(report, "keyframes", say):
         done = (folder / "keyframes.json").exists() and (folder / "state.json").exists() and \
-            json.loads((folder / "keyframes.json").read_text()).get("stop_reason")
+            json.loads((folder / "keyframes.json").read_text()).get("stop_reason") not in (
+                None, "", "running")  # "running": a checkpoint of an interrupted stage
         if resume and done:
             run = KeyframeRun.load(folder)
         else:

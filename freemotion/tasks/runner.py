@@ -136,7 +136,8 @@ def run_case(case: Case, folder: Path, settings: RunSettings, *, spec: str, buil
         started = (folder / "state.json").exists()
         if size is not None:
             kf = folder / "keyframes.json"
-            done = kf.exists() and json.loads(kf.read_text()).get("stop_reason")
+            done = kf.exists() and json.loads(kf.read_text()).get("stop_reason") not in (
+                None, "", "running")  # "running": the checkpoint of an interrupted stage
             if not done:
                 from freemotion.agents import generate_keyframes
 

@@ -132,3 +132,23 @@ def test_compare_can_embed_the_videos(synthesis_dir, tmp_path):
                           side_by_side_videos=False)
     page = Path(result["page"]).read_text()
     assert page.count('src="data:') == 2 and 'src="videos/' not in page
+
+
+def test_a_case_interrupted_during_its_keyframes_is_completed(tmp_path):
+    from freemotion.tasks.cases import select
+    from freemotion.tasks.synthesis import synthesis_cases
+
+    (case,) = select(synthesis_cases(), "drink")
+    settings = runner.RunSettings(llm="builtin", tracker="none", image_size=SIZE)
+
+    def interrupt(stage: str, line: str) -> None:
+        if "keyframe 3" in line:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        runner.run_case(case, tmp_path, settings, spec="builtin", builtin=True, say=interrupt)
+    kf = json.loads((tmp_path / "keyframes.json").read_text())
+    assert kf["stop_reason"] == "running" and not (tmp_path / "case.json").exists()
+    row = runner.run_case(case, tmp_path, settings, spec="builtin", builtin=True)
+    assert row["status"] == "done" and row["keyframes"] == 5  # all of drink's keyframes
+    assert json.loads((tmp_path / "keyframes.json").read_text())["stop_reason"] == "done"
