@@ -49,7 +49,9 @@ def test_cli_import_export_eval(tmp_path):
     from .conftest import CMU_FILES
 
     runner = CliRunner()
-    src = next(f for f in CMU_FILES if f.stem == "02_03")
+    src = next((f for f in CMU_FILES if f.stem == "02_03"), None)
+    if src is None:
+        pytest.skip("the shared CMU clips are not available")
     r = runner.invoke(app, ["import", str(src), "--out", str(tmp_path / "run.npz"), "--json"])
     assert r.exit_code == 0, r.output
     info = json.loads(r.output)
