@@ -51,7 +51,7 @@ def workdir(tmp_path_factory):
 
 @pytest.mark.parametrize("command", _commands())
 def test_readme_command_runs(command, workdir):
-    if "../shared/" in command and not (workdir.parent / "shared").exists():
+    if "cmu" in command and not (workdir.parent / "shared").exists():  # needs the CMU import
         pytest.skip("the shared CMU clips are not next to this checkout")
     args = shlex.split(command)[1:]
     result = CliRunner().invoke(app, args, catch_exceptions=False)
