@@ -92,6 +92,10 @@ def _stage(report: dict, name: str, say: Callable[[str, str], None]):
 #: benchmark it tracks every CMU walk/run/jump clip to the end, while the shipped ControlVAE
 #: checkpoint (a short CPU training) succeeds on 18 % of its benchmark runs (docs/tracking.md).
 AUTO_TRACKER = "sampling"
+#: Sampling-tracker settings of the pipeline: twice the samples of the tracker's defaults. Keyframe
+#: clips are rougher than mocap; measured on the builtin walk, 32/64 samples fell at frame 65 of
+#: 68 while 64/128 tracked it to the end (81 mm). Costs about twice the wall time.
+PIPELINE_SAMPLING_OPTIONS = {"samples": 64, "boost_samples": 128}
 
 
 def _choose_tracker(name: str) -> str:
@@ -133,6 +137,7 @@ def generate(
     no_cache: bool = False,
     preview: bool = True,
     policy: str | Path | None = None,
+    tracker_options: dict[str, Any] | None = None,
     progress: Callable[[str, str], None] | None = None,
 ) -> Result:
     """Instruction → keyframes (MLLM agents) → 20 fps clip → physics tracking → exports.
@@ -148,6 +153,8 @@ def generate(
         tracker: ``auto`` (:data:`AUTO_TRACKER`), ``controlvae`` (the learned tracker, with
             ``policy`` or the shipped checkpoint), ``sampling`` or ``none``.
         resume: continue an interrupted run in ``out``.
+        tracker_options: keyword options of the tracker (default for ``sampling``:
+            :data:`PIPELINE_SAMPLING_OPTIONS`).
         progress: called as ``progress(stage, line)`` while running.
     Returns:
         the :class:`Result`; everything is also on disk in ``out``.
@@ -213,7 +220,14 @@ def generate(
             from freemotion.physics.metrics import tracking_metrics
             from freemotion.physics.tracker import make_tracker
 
-            options = {"policy": policy} if (tracker_name == "controlvae" and policy) else {}
+            if tracker_options is not None:
+                options = dict(tracker_options)
+            elif tracker_name == "sampling":
+                options = dict(PIPELINE_SAMPLING_OPTIONS)
+            else:
+                options = {}
+            if tracker_name == "controlvae" and policy:
+                options["policy"] = policy
             result = make_tracker(tracker_name, **options).track(kinematic, scene_obj)
             tracked = result.clip
             metrics = tracking_metrics(kinematic, tracked)

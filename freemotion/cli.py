@@ -59,6 +59,8 @@ def generate(
     ablation: str = typer.Option(None, "--ablation",
                                  help="no-body-part-descriptions or no-visual-feedback."),
     policy: str = typer.Option(None, "--policy", help="Learned tracker checkpoint."),
+    tracker_options: str = typer.Option(None, "--tracker-options",
+                                        help='Tracker options as JSON, e.g. \'{"samples": 32}\'.'),
     no_cache: bool = typer.Option(False, "--no-cache", help="Bypass the model answer cache."),
     no_preview: bool = typer.Option(False, "--no-preview", help="Skip the MP4 preview."),
     quiet: bool = typer.Option(False, "--quiet", help="No progress display."),
@@ -89,7 +91,7 @@ def generate(
             for flag, v in (("--llm", llm), ("--scene", scene), ("--max-keyframes", max_keyframes),
                             ("--commands-per-part", commands_per_part),
                             ("--temperature", temperature), ("--ablation", ablation),
-                            ("--policy", policy)):
+                            ("--policy", policy), ("--tracker-options", tracker_options)):
                 if v is not None:
                     argv += [flag, str(v)]
             argv += ["--no-cache"] * no_cache + ["--no-preview"] * no_preview
@@ -104,7 +106,9 @@ def generate(
                 text, llm=llm, scene=scene, out=folder, tracker=tracker, resume=bool(resume),
                 max_keyframes=max_keyframes, commands_per_part=commands_per_part, seed=seed,
                 temperature=temperature, ablation=ablation, no_cache=no_cache,
-                preview=not no_preview, policy=policy, progress=display.update)
+                preview=not no_preview, policy=policy,
+                tracker_options=json.loads(tracker_options) if tracker_options else None,
+                progress=display.update)
     except Exception as e:  # every error type of the pipeline carries a message for the user
         from freemotion.progress import user_error
 
