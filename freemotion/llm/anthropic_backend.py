@@ -22,7 +22,7 @@ from .base import ChatModel
 from .endpoints import check_base_url, host_of
 from .errors import LLMConfigError, LLMResponseError
 from .retries import describe, translate_sdk_error, with_delay_cap
-from .types import Completion, GenerationParams, Message
+from .types import Completion, GenerationParams, Message, int_or_none
 
 __all__ = ["ANTHROPIC_DEFAULT_BASE_URL", "AnthropicChatModel", "to_anthropic_request"]
 
@@ -191,14 +191,11 @@ class AnthropicChatModel(ChatModel):
         return Completion(
             text=text,
             model=str(getattr(response, "model", None) or self.model),
-            input_tokens=_as_int(getattr(usage, "input_tokens", None)),
-            output_tokens=_as_int(getattr(usage, "output_tokens", None)),
+            input_tokens=int_or_none(getattr(usage, "input_tokens", None)),
+            output_tokens=int_or_none(getattr(usage, "output_tokens", None)),
             latency_s=latency,
             cached=False,
             attempts=attempts,
             stop_reason=str(stop_reason) if stop_reason is not None else None,
         )
 
-
-def _as_int(value: object) -> int | None:
-    return value if isinstance(value, int) and not isinstance(value, bool) else None

@@ -19,7 +19,7 @@ from .base import ChatModel
 from .endpoints import check_base_url, host_of
 from .errors import LLMConfigError, LLMResponseError
 from .retries import describe, translate_sdk_error, with_delay_cap
-from .types import Completion, GenerationParams, Message
+from .types import Completion, GenerationParams, Message, int_or_none
 
 __all__ = [
     "OPENAI_DEFAULT_BASE_URL",
@@ -218,14 +218,11 @@ class OpenAIChatModel(ChatModel):
         return Completion(
             text=text,
             model=str(getattr(response, "model", None) or self.model),
-            input_tokens=_as_int(getattr(usage, "prompt_tokens", None)),
-            output_tokens=_as_int(getattr(usage, "completion_tokens", None)),
+            input_tokens=int_or_none(getattr(usage, "prompt_tokens", None)),
+            output_tokens=int_or_none(getattr(usage, "completion_tokens", None)),
             latency_s=latency,
             cached=False,
             attempts=attempts,
             stop_reason=str(stop_reason) if stop_reason is not None else None,
         )
 
-
-def _as_int(value: object) -> int | None:
-    return value if isinstance(value, int) and not isinstance(value, bool) else None

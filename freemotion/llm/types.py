@@ -104,3 +104,8 @@ class Completion:
     cached: bool = False
     attempts: int = 1
     stop_reason: str | None = field(default=None)
+
+
+def int_or_none(value: object) -> int | None:
+    """A token count from a provider's usage object: an int, or None when absent or odd."""
+    return value if isinstance(value, int) and not isinstance(value, bool) else None
