@@ -109,7 +109,7 @@ def test_stepping_cases_follow_the_settings_and_the_builtin_steps_on_every_stone
 
 
 def test_default_sizes_depend_on_the_model():
-    assert len(task_cases("hsi", builtin=True)) == 3 * 10
+    assert len(task_cases("hsi", builtin=True)) == 3 * 6
     assert len(task_cases("hsi", builtin=False)) == 3 * 40
     builtin = task_cases("stepping-stones", builtin=True)
     assert {c.meta["run"] for c in builtin} == {0, 1}
