@@ -27,6 +27,8 @@ bench: setup
 	$(VENV)/bin/freemotion bench commands --json
 	$(VENV)/bin/freemotion bench render --json
 	$(VENV)/bin/freemotion bench viewer --json
+	$(VENV)/bin/freemotion bench agents --json
+	$(VENV)/bin/freemotion bench sim --json
 
 clean:
 	rm -rf $(VENV) out
