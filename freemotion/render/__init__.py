@@ -1,6 +1,13 @@
 """Offscreen pictures of the humanoid: ground grid, scene objects, axis arrows, orbit camera."""
 
-from freemotion.render.camera import CameraError, CameraPose, CameraState, camera_pose, orbit, project
+from freemotion.render.camera import (
+    CameraError,
+    CameraPose,
+    CameraState,
+    camera_pose,
+    orbit,
+    project,
+)
 from freemotion.render.renderer import Renderer, RenderError, encode_png
 from freemotion.render.scene import ArrowSpec
 

@@ -6,8 +6,12 @@ import json
 
 import typer
 
-from freemotion.render.renderer import DEFAULT_HEIGHT, DEFAULT_OFFSAMPLES, DEFAULT_SHADOW_SIZE, \
-    DEFAULT_WIDTH
+from freemotion.render.renderer import (
+    DEFAULT_HEIGHT,
+    DEFAULT_OFFSAMPLES,
+    DEFAULT_SHADOW_SIZE,
+    DEFAULT_WIDTH,
+)
 
 
 def register(app: typer.Typer, *, bench_app: typer.Typer, eval_app: typer.Typer) -> None:
@@ -33,16 +37,19 @@ def register(app: typer.Typer, *, bench_app: typer.Typer, eval_app: typer.Typer)
 
         from freemotion.render.bench import bench_render
 
-        kwargs = dict(frames=frames, width=width, height=height, shadow_size=shadow_size,
-                      offsamples=offsamples, labels=labels, seed=seed)
+        def run() -> dict:
+            return bench_render(frames=frames, width=width, height=height,
+                                shadow_size=shadow_size, offsamples=offsamples, labels=labels,
+                                seed=seed)
+
         if as_json:
-            typer.echo(json.dumps(bench_render(**kwargs)))
+            typer.echo(json.dumps(run()))
             return
         console = Console()
         with Progress(SpinnerColumn(), TextColumn("{task.description}"), console=console,
                       transient=True) as progress:
             progress.add_task(f"rendering {frames + 1} frames of {width}x{height}", total=None)
-            result = bench_render(**kwargs)
+            result = run()
         table = Table(title="freemotion bench render")
         table.add_column("key")
         table.add_column("value", justify="right")

@@ -1,7 +1,8 @@
 """2-D text drawn over a rendered picture (joint names, arrow names), with Pillow.
 
-Text is outlined (a dark stroke around light letters, or the reverse) so it reads on the sky, the
-ground and the humanoid alike. A label goes right of its point, or left/above/below it where that overlaps less.
+Text is outlined (a dark stroke around light letters) so it reads on the sky, the ground and
+the humanoid alike. A label goes right of its point, or left/above/below it where that overlaps
+less.
 """
 
 from __future__ import annotations
@@ -81,14 +82,15 @@ def _place(draw: ImageDraw.ImageDraw, font, stroke: int, lab: Label, r: float, s
         (lab.u - gap - tw, lab.v - gap - 2 * th),
         (lab.u - gap - tw, lab.v + gap + th),
     ]
-    best = None
+    best: tuple[float, tuple, tuple[float, float], bool] | None = None
     for k, (x, y) in enumerate(candidates):
-        box = draw.textbbox((x, y), lab.text, font=font, stroke_width=stroke)
+        box = (x + w_box[0], y + w_box[1], x + w_box[2], y + w_box[3])
         cost = sum(_area(box, p) for p in placed)
         if best is None or cost < best[0]:
             best = (cost, box, (x, y), k >= _NEAR_CANDIDATES)
         if cost == 0.0:
             break
+    assert best is not None
     return best[1], best[2], best[3]
 
 

@@ -41,6 +41,9 @@ DEFAULT_SHADOW_SIZE = 1024
 #: Multisample anti-aliasing samples of the offscreen buffer (see docs/rendering.md).
 DEFAULT_OFFSAMPLES = 0
 #: Names that ``labels=`` accepts: the 24 joints and the end sites.
+DEFAULT_ARROWS = ArrowSpec()
+#: Gap (metres) between an arrow's tip and its "+X"/"+Z" text.
+ARROW_TEXT_GAP_M = 0.06
 #: ``size[2]`` of an mjGEOM_ARROW per metre of drawn arrow (tests/render checks it).
 ARROW_SIZE_PER_LENGTH = 2.0
 LABEL_NAMES: tuple[str, ...] = tuple(SKELETON.names) + tuple(END_SITES)
@@ -72,7 +75,7 @@ class Renderer:
 
     def __init__(self, width: int = DEFAULT_WIDTH, height: int = DEFAULT_HEIGHT,
                  parts: ModelParts | None = None, shadow_size: int = DEFAULT_SHADOW_SIZE, *,
-                 ground: bool = True, arrows: ArrowSpec | None = ArrowSpec(),
+                 ground: bool = True, arrows: ArrowSpec | None = DEFAULT_ARROWS,
                  offsamples: int = DEFAULT_OFFSAMPLES, fovy_deg: float = DEFAULT_FOVY_DEG):
         self.width = _check_size("width", width)
         self.height = _check_size("height", height)
@@ -121,7 +124,7 @@ class Renderer:
     def closed(self) -> bool:
         return self._renderer is None
 
-    def __enter__(self) -> "Renderer":
+    def __enter__(self) -> Renderer:
         return self
 
     def __exit__(self, *exc: object) -> None:
@@ -183,28 +186,29 @@ class Renderer:
         scene = r.scene
         self._place_key_light(scene, pelvis)
         self._planes_cast_no_shadow(scene)
-        arrows = self.arrows.segments(pelvis, camera.azimuth_deg) if self.arrows is not None else []
+        spec = self.arrows
+        arrows = spec.segments(pelvis, camera.azimuth_deg) if spec is not None else []
         for tail, tip, rgba, _ in arrows:
-            self._add_arrow(scene, tail, tip, rgba, self.arrows.radius)
+            self._add_arrow(scene, tail, tip, rgba, spec.radius if spec else 0.0)
         img = r.render()
 
         overlay: list[Label] = []
-        if names or (arrows and self.arrows.text):
-            pose_cam = camera_pose(camera, pelvis, self.fovy_deg)
-            if arrows and self.arrows.text:
-                tips = np.array([tip + 0.06 * (tip - tail) / np.linalg.norm(tip - tail)
-                                 for tail, tip, _, _ in arrows])
-                uv, depth = self.project(tips, pose_cam)
-                for (_, _, rgba, text), (u, v), z in zip(arrows, uv, depth):
-                    if z > 0:
-                        rgb = tuple(int(255 * c) for c in rgba[:3])
-                        overlay.append(Label(text, u, v, rgb=rgb))
-            if names:
-                pts = np.array([self.data.site_xpos[self._site_ids[n]] for n in names])
-                uv, depth = self.project(pts, pose_cam)
-                for n, (u, v), z in zip(names, uv, depth):
-                    if z > 0:
-                        overlay.append(Label(n, u, v, marker=True))
+        pose_cam = camera_pose(camera, pelvis, self.fovy_deg)
+        if spec is not None and spec.text:
+            # the text sits just beyond each tip
+            tips = np.array([tip + ARROW_TEXT_GAP_M * (tip - tail) / np.linalg.norm(tip - tail)
+                             for tail, tip, _, _ in arrows])
+            uv, depth = self.project(tips, pose_cam)
+            for (_, _, rgba, text), (u, v), z in zip(arrows, uv, depth, strict=True):
+                if z > 0:
+                    rgb = (int(255 * rgba[0]), int(255 * rgba[1]), int(255 * rgba[2]))
+                    overlay.append(Label(text, float(u), float(v), rgb=rgb))
+        if names:
+            pts = np.array([self.data.site_xpos[self._site_ids[n]] for n in names])
+            uv, depth = self.project(pts, pose_cam)
+            for n, (u, v), z in zip(names, uv, depth, strict=True):
+                if z > 0:
+                    overlay.append(Label(n, float(u), float(v), marker=True))
         if overlay:
             img = draw_labels(img, overlay)
         return img

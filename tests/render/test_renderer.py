@@ -58,8 +58,9 @@ def test_arrow_tips_land_where_they_are_projected(renderer):
         img = renderer.render(pose, cam)
         cp = renderer.camera_pose(pose, cam)
         pelvis = pose.root_pos
-        for (tail, tip, _, text), mask in zip(ArrowSpec().segments(pelvis, az),
-                                              (masks.pure_green(img), masks.pure_red(img))):
+        found = (masks.pure_green(img), masks.pure_red(img))
+        for (tail, tip, _, text), mask in zip(ArrowSpec().segments(pelvis, az), found,
+                                              strict=True):
             ys, xs = np.nonzero(mask)
             uv, _ = renderer.project(np.array([tail, tip]), cp)
             for u, v in uv:
