@@ -129,6 +129,12 @@ def _need(argument: str | None, usage: str) -> str:
     return argument
 
 
+def _transport(config: LLMConfig) -> dict:
+    """The HTTP settings every SDK backend takes from the config."""
+    return {"timeout_s": config.timeout_s, "max_retries": config.max_retries,
+            "retry_max_delay_s": config.retry_max_delay_s}
+
+
 def _openai(argument: str | None, config: LLMConfig) -> ChatModel:
     from .openai_backend import OpenAIChatModel
 
@@ -137,9 +143,7 @@ def _openai(argument: str | None, config: LLMConfig) -> ChatModel:
         name=f"openai:{argument}",
         base_url=config.base_url,
         api_key=config.api_key,
-        timeout_s=config.timeout_s,
-        max_retries=config.max_retries,
-        retry_max_delay_s=config.retry_max_delay_s,
+        **_transport(config),
     )
 
 
@@ -151,9 +155,7 @@ def _ollama(argument: str | None, config: LLMConfig) -> ChatModel:
         name=f"ollama:{argument}",
         base_url=resolve_ollama_base_url(config.base_url),
         api_key=config.api_key or OLLAMA_API_KEY,
-        timeout_s=config.timeout_s,
-        max_retries=config.max_retries,
-        retry_max_delay_s=config.retry_max_delay_s,
+        **_transport(config),
         provider="Ollama",
         base_url_hint="OLLAMA_HOST or base_url in the [ollama] table of the config file",
         key_hint="api_key in the [ollama] table of the FreeMotion config file (Ollama itself needs none)",
@@ -168,9 +170,7 @@ def _anthropic(argument: str | None, config: LLMConfig) -> ChatModel:
         name=f"anthropic:{argument}",
         base_url=config.base_url,
         api_key=config.api_key,
-        timeout_s=config.timeout_s,
-        max_retries=config.max_retries,
-        retry_max_delay_s=config.retry_max_delay_s,
+        **_transport(config),
     )
 
 
