@@ -21,6 +21,7 @@ class ConfigName(str, Enum):
 class ActionModeName(str, Enum):
     absolute = "absolute"
     residual = "residual"
+    feedforward = "feedforward"
 
 
 class MethodName(str, Enum):
@@ -56,8 +57,10 @@ def register(app: typer.Typer, *, bench_app: typer.Typer, eval_app: typer.Typer)
         resume: bool = typer.Option(False, "--resume", help="Continue from --out if it exists."),
         config: ConfigName = typer.Option(ConfigName.cpu, help="Network sizes and schedule (tiny: smoke tests only)."),
         action: ActionModeName = typer.Option(ActionModeName.absolute,
-                                              help="PD targets absolute (paper) or residual to "
-                                                   "the reference pose."),
+                                              help="PD targets absolute (paper), residual to "
+                                                   "the reference pose, or residual to the "
+                                                   "reference plus the inverse-dynamics "
+                                                   "feed-forward (feedforward)."),
         checkpoint_minutes: float = typer.Option(3.0, help="Checkpoint every this many minutes."),
         eval_every: int = typer.Option(10, help="Full-clip evaluation every N iterations (0: "
                                                 "only at the end)."),

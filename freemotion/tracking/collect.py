@@ -42,20 +42,22 @@ def policy_inputs(state: torch.Tensor, hm: torch.Tensor, target: torch.Tensor,
 
 
 def decode_action(policy: Policy, obs: torch.Tensor, z: torch.Tensor,
-                  ref_angles: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-    """(PD targets clipped to the hinge ranges, raw decoder output) for latents ``z``."""
+                  base: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    """(PD targets clipped to the hinge ranges, raw decoder output) for latents ``z``;
+    ``base`` is the task's :meth:`~freemotion.tracking.data.Task.action_base` (zeros in the
+    absolute mode)."""
     out = policy.decode(obs, z)
-    a = out + ref_angles if policy.cfg.action_mode == "residual" else out
+    a = out + base
     return torch.maximum(torch.minimum(a, ACT_HI), ACT_LO), out
 
 
 @torch.no_grad()
 def act(policy: Policy, state: np.ndarray, hm: np.ndarray, target: np.ndarray,
-        target_hm: np.ndarray, ref_angles: np.ndarray, *, sample: bool = False,
+        target_hm: np.ndarray, base: np.ndarray, *, sample: bool = False,
         use_prior: np.ndarray | None = None, noise: float = 0.0,
         rng: np.random.Generator | None = None) -> np.ndarray:
     """(N, 69) PD targets (rad) for (N, 24, 13) states with (N, 121) height maps, the reference
-    next states/height maps and the reference next PD targets (for residual actions).
+    next states/height maps and the action bases (:meth:`Task.action_base` at the next frames).
 
     Deterministic by default (posterior mean, no noise: inference); ``sample`` draws z with the
     posterior std, ``use_prior`` (N,) bool acts from the prior instead, ``noise`` adds Gaussian
@@ -70,7 +72,7 @@ def act(policy: Policy, state: np.ndarray, hm: np.ndarray, target: np.ndarray,
     if sample:
         gen = torch.Generator().manual_seed(int((rng or np.random.default_rng()).integers(2**31)))
         z = z + policy.cfg.posterior_std * torch.randn(z.shape, generator=gen)
-    a, _ = decode_action(policy, obs, z, t(ref_angles))
+    a, _ = decode_action(policy, obs, z, t(base))
     a = a.numpy()
     if noise > 0:
         a = a + (rng or np.random.default_rng()).normal(0.0, noise, a.shape)
@@ -139,6 +141,7 @@ def run_episodes(policy: Policy, tasks: list[Task], episodes: list[Episode], *,
     rng = np.random.default_rng(seed)
     n = len(episodes)
     sims = [pool.get(tasks[e.task]) for e in episodes]
+    bases = {e.task: tasks[e.task].action_base(policy.cfg.action_mode) for e in episodes}
     states: list[list[np.ndarray]] = [[] for _ in range(n)]
     hms: list[list[np.ndarray]] = [[] for _ in range(n)]
     actions: list[list[np.ndarray]] = [[] for _ in range(n)]
@@ -162,7 +165,7 @@ def run_episodes(policy: Policy, tasks: list[Task], episodes: list[Episode], *,
         hm = np.stack([hms[i][-1] for i in active])
         tg = np.stack([t.ref_states[f] for t, f in zip(idx, frames)])
         tg_hm = np.stack([t.ref_hm[f] for t, f in zip(idx, frames)])
-        ref_a = np.stack([t.ref_angles[f] for t, f in zip(idx, frames)])
+        ref_a = np.stack([bases[episodes[i].task][f] for i, f in zip(active, frames)])
         prior = np.array([episodes[i].use_prior for i in active])
         a = act(policy, st, hm, tg, tg_hm, ref_a, sample=sample, use_prior=prior, noise=noise,
                 rng=rng)

@@ -19,8 +19,11 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass, field, replace
 from typing import Literal
 
-ActionMode = Literal["absolute", "residual"]
-ACTION_MODES = ("absolute", "residual")
+ActionMode = Literal["absolute", "residual", "feedforward"]
+#: absolute: the decoder outputs PD targets (the paper's); residual: offsets to the reference's
+#: targets; feedforward: offsets to the reference's targets plus the inverse-dynamics feed-forward
+#: offsets the sampling tracker plans around (freemotion.physics.feedforward).
+ACTION_MODES = ("absolute", "residual", "feedforward")
 
 
 @dataclass(frozen=True)

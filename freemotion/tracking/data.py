@@ -78,6 +78,21 @@ class Task:
     ref_hm: np.ndarray  # (T, 121) float32
     ref_angles: np.ndarray  # (T, 69) float32, PD targets of each frame
     frames: int  # frames of the unpadded clip
+    #: (T, 69) float32 inverse-dynamics PD target offsets (rad) of the control window ending at
+    #: each frame (:func:`window_feedforward`), the base of the ``feedforward`` action mode.
+    ref_ff: np.ndarray | None = None
+
+    def action_base(self, mode: str) -> np.ndarray:
+        """(T, 69) PD targets (rad) the policy's output is added to in action ``mode``:
+        nothing (zeros) for ``absolute``, the reference for ``residual``, the reference plus
+        the feed-forward offsets for ``feedforward``."""
+        if mode == "absolute":
+            return np.zeros_like(self.ref_angles)
+        if mode == "feedforward":
+            if self.ref_ff is None:
+                raise TrackingDataError(f"task {self.name!r} has no feed-forward offsets")
+            return self.ref_angles + self.ref_ff
+        return self.ref_angles
 
     @property
     def num_frames(self) -> int:
@@ -97,7 +112,7 @@ class Task:
         return cls(name=name or str(clip.meta.get("name", "clip")), clip=c20, scene=scene,
                    ref_states=states, ref_hm=state_height_maps(scene, states),
                    ref_angles=c20.angles.reshape(c20.num_frames, -1).astype(np.float32),
-                   frames=frames)
+                   frames=frames, ref_ff=window_feedforward(sim, c20, scene))
 
     def spec(self) -> dict:
         """Picklable description for worker processes (rebuilt with :meth:`from_spec`)."""
@@ -105,13 +120,24 @@ class Task:
         return {"name": self.name, "fps": c.fps, "root_pos": c.root_pos, "root_quat": c.root_quat,
                 "angles": c.angles, "meta": c.meta, "scene": self.scene.to_dict(),
                 "ref_states": self.ref_states, "ref_hm": self.ref_hm,
-                "ref_angles": self.ref_angles, "frames": self.frames}
+                "ref_angles": self.ref_angles, "frames": self.frames, "ref_ff": self.ref_ff}
 
     @classmethod
     def from_spec(cls, d: dict) -> "Task":
         clip = Clip(d["fps"], d["root_pos"], d["root_quat"], d["angles"], d["meta"])
         return cls(d["name"], clip, Scene.from_dict(d["scene"]), d["ref_states"], d["ref_hm"],
-                   d["ref_angles"], d["frames"])
+                   d["ref_angles"], d["frames"], d.get("ref_ff"))
+
+
+def window_feedforward(sim, clip: Clip, scene: Scene) -> np.ndarray:
+    """(T, 69) float32 feed-forward offsets (rad) of the window ending at each frame of the
+    control-rate ``clip``: the mean of the offsets at its two ends, as the sampling tracker
+    takes them at the window's middle (:func:`freemotion.physics.feedforward.feedforward_offsets`)."""
+    from freemotion.physics.feedforward import feedforward_offsets
+
+    off = feedforward_offsets(sim, clip, scene).reshape(clip.num_frames, -1)
+    prev = np.concatenate([off[:1], off[:-1]])
+    return (0.5 * (off + prev)).astype(np.float32)
 
 
 def find_clips(paths: list[str | Path]) -> list[Path]:

@@ -79,6 +79,7 @@ class Distiller:
         sim.set_from_clip(task.clip, start)
         lift_out_of_ground(sim)
         planner = _Planner(ref, self.sampling)
+        base = task.action_base(self.tr.model_cfg.action_mode)
         pol = self.tr.sync_cpu_policy()
         s = pack_state(sim.state())
         states, hms, actions, errors = [s], [state_height_maps(task.scene, s[None])[0]], [], []
@@ -87,9 +88,9 @@ class Distiller:
         for f in range(start + 1, last + 1):
             expert = planner.plan(sim, f - 1).reshape(-1).astype(np.float32)
             student = act(pol, states[-1][None], hms[-1][None], task.ref_states[f][None],
-                          task.ref_hm[f][None], task.ref_angles[f][None])[0]
+                          task.ref_hm[f][None], base[f][None])[0]
             for key, v in (("state", states[-1]), ("hm", hms[-1]), ("target", task.ref_states[f]),
-                           ("target_hm", task.ref_hm[f]), ("ref_a", task.ref_angles[f]),
+                           ("target_hm", task.ref_hm[f]), ("ref_a", base[f]),
                            ("expert", expert)):
                 self.data[key].append(v)
             a = expert if rng.random() < beta else student

@@ -70,13 +70,14 @@ class ControlVAETracker:
         ref = Reference(clip, scene)
         task = Task.build(clip, scene, sim=ref.sim)
         last = task.num_frames - 1
+        base = task.action_base(self.policy.cfg.action_mode)
 
         def policy(sim, window: int) -> np.ndarray:
             s = pack_state(sim.state())[None]
             hm = state_height_maps(scene, s)
             f = min(window + 1, last)
             a = act(self.policy, s, hm, task.ref_states[f][None], task.ref_hm[f][None],
-                    task.ref_angles[f][None])
+                    base[f][None])
             return a[0].reshape(23, 3).astype(np.float64)
 
         old = torch.get_num_threads()

@@ -152,7 +152,8 @@ class Trainer:
         ref_a = np.zeros((len(tasks), tmax, 69), np.float32)
         for k, t in enumerate(tasks):
             n = t.num_frames
-            ref[k, :n], ref_hm[k, :n], ref_a[k, :n] = t.ref_states, t.ref_hm, t.ref_angles
+            ref[k, :n], ref_hm[k, :n] = t.ref_states, t.ref_hm
+            ref_a[k, :n] = t.action_base(self.model_cfg.action_mode)
             ref[k, n:], ref_hm[k, n:], ref_a[k, n:] = ref[k, n - 1], ref_hm[k, n - 1], ref_a[k, n - 1]
         self.ref = torch.as_tensor(ref, device=self.device)
         self.ref_hm = torch.as_tensor(ref_hm, device=self.device)

@@ -66,3 +66,17 @@ def test_height_map_of_flat_ground_is_minus_pelvis_height():
     hm = state_height_maps(Scene.flat(), s)
     assert hm.shape == (1, HM_DIM)
     assert np.allclose(hm, -s[0, 0, 2], atol=1e-5)
+
+
+def test_action_bases_of_the_three_modes(tasks):
+    from freemotion.tracking.data import Task
+
+    t = tasks[0]
+    assert np.all(t.action_base("absolute") == 0.0)
+    assert np.array_equal(t.action_base("residual"), t.ref_angles)
+    ff = t.action_base("feedforward") - t.ref_angles
+    assert ff.shape == t.ref_angles.shape and np.isfinite(ff).all()
+    # Standing still needs torque against gravity: the stance legs' offsets are not zero.
+    assert np.abs(ff).max() > 1e-3 and np.abs(ff).max() <= 0.5 + 1e-6
+    again = Task.from_spec(t.spec())
+    assert np.array_equal(again.action_base("feedforward"), t.action_base("feedforward"))
