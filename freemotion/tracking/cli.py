@@ -134,15 +134,22 @@ def register(app: typer.Typer, *, bench_app: typer.Typer, eval_app: typer.Typer)
                 bar.update(job, completed=min(time.perf_counter() - t0, minutes * 60.0),
                            it=log.iteration, stats=stats)
 
-            step = None
+            step = on_save = None
             if method == MethodName.distill:
                 from freemotion.tracking.distill import Distiller
 
-                step = Distiller(trainer).iteration
+                distiller = Distiller(trainer)
+                if resume and out.exists():
+                    try:
+                        n = distiller.load(out)
+                    except TrackingCheckpointError as e:
+                        _fail(str(e))
+                    console.print(f"resumed {n} expert-labelled states")
+                step, on_save = distiller.iteration, distiller.save
             ev = train(trainer, out, RunOptions(minutes=minutes, max_iters=max_iters,
                                                 checkpoint_minutes=checkpoint_minutes,
                                                 eval_every=eval_every, keep_buffer=keep_buffer),
-                       on_iteration=on_iteration, step=step)
+                       on_iteration=on_iteration, step=step, on_save=on_save)
         summary = {"checkpoint": str(out), "iteration": trainer.counters.iteration,
                    "env_steps": trainer.counters.env_steps,
                    "train_wall_s": round(trainer.counters.train_wall_s, 1),

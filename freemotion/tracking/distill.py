@@ -12,11 +12,12 @@ One iteration (:meth:`Distiller.iteration`):
    the current state, and the executed action is the expert's with probability β (1 in the first
    iteration, then ``beta_decay``ⁱ) and the student's otherwise; the (state, reference, expert
    action) triple is stored;
-2. ``epochs`` passes of mini-batches over the aggregated data: L1 between the student's action
+2. ``updates`` mini-batches drawn from all the aggregated data: L1 between the student's action
    (posterior mean + std·ε through the decoder) and the expert's, plus the KL to the learnable
    prior with the ControlVAE weight.
 
-The result is a normal checkpoint (the world model in it is untrained and unused by the tracker).
+The aggregated data is saved beside the checkpoint (``<ckpt>.distill.npz``, :meth:`Distiller.save`)
+so that a resumed run keeps every expert label. The result is a normal checkpoint (the world model in it is untrained and unused by the tracker).
 The expert is the planner of :mod:`freemotion.physics.sampling_tracker` (``_Planner``, private
 there; the physics package may want to expose it).
 """
@@ -25,6 +26,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
+from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -33,6 +35,7 @@ import torch
 from freemotion.physics.reference import Reference
 from freemotion.physics.sampling_tracker import SamplingConfig, _Planner
 from freemotion.physics.sim import SimulationDiverged
+from freemotion.tracking.checkpoint import TrackingCheckpointError
 from freemotion.tracking.collect import (EpisodeResult, act, decode_action, lift_out_of_ground,
                                          policy_inputs)
 from freemotion.tracking.features import pack_state, state_height_maps
@@ -45,11 +48,12 @@ class DistillConfig:
     episodes_per_iter: int = 4
     episode_len: int = 20  # control steps (1 s)
     beta_decay: float = 0.5
-    epochs: int = 4
-    batch: int = 64
+    updates: int = 200  # mini-batches per iteration, drawn from all the data gathered so far
+    batch: int = 256
     lr: float = 1e-3
-    samples: int = 24  # sampling planner: samples per window (its default is 48)
-    horizon: float = 0.3
+    samples: int = 32  # sampling planner: samples per window (the tracker's default)
+    horizon: float = 0.5  # s (the tracker's default: a shorter one recovers less)
+    threads: int = 0  # planner threads (0: all cores)
 
 
 class Distiller:
@@ -59,12 +63,45 @@ class Distiller:
     def __init__(self, trainer: Trainer, cfg: DistillConfig = DistillConfig()):
         self.tr = trainer
         self.cfg = cfg
-        self.opt = torch.optim.RAdam(trainer.policy.parameters(), lr=cfg.lr)
+        # The trainer's policy optimiser, so its moments are saved with the checkpoint.
+        self.opt = trainer.opt_policy
+        for g in self.opt.param_groups:
+            g["lr"] = cfg.lr
         self.refs: dict[int, Reference] = {}
         self.data: dict[str, list[np.ndarray]] = {k: [] for k in
                                                   ("state", "hm", "target", "target_hm",
                                                    "ref_a", "expert")}
-        self.sampling = SamplingConfig(samples=cfg.samples, horizon=cfg.horizon, threads=1)
+        self.sampling = SamplingConfig(samples=cfg.samples, horizon=cfg.horizon,
+                                       threads=cfg.threads)
+
+    @staticmethod
+    def data_path(ckpt: str | Path) -> Path:
+        """The aggregated DAgger data beside checkpoint ``ckpt``: ``<ckpt>.distill.npz``."""
+        ckpt = Path(ckpt)
+        return ckpt.with_name(ckpt.name + ".distill.npz")
+
+    def save(self, ckpt: str | Path) -> None:
+        """Write the aggregated data (so a resumed run keeps every expert label)."""
+        if not self.data["expert"]:
+            return
+        path = self.data_path(ckpt)
+        tmp = path.with_name(path.name + ".tmp.npz")
+        np.savez(tmp, **{k: np.stack(v) for k, v in self.data.items()})
+        tmp.replace(path)
+
+    def load(self, ckpt: str | Path) -> int:
+        """Read the data saved by :meth:`save` beside ``ckpt`` (if any); returns its size."""
+        path = self.data_path(ckpt)
+        if not path.is_file():
+            return 0
+        try:
+            with np.load(path) as z:
+                loaded = {k: list(z[k]) for k in self.data}
+        except (OSError, ValueError, KeyError) as e:
+            raise TrackingCheckpointError(f"{path}: unreadable distillation data ({e}); "
+                                          "delete it to start the data afresh") from None
+        self.data = loaded
+        return len(loaded["expert"])
 
     def ref(self, k: int) -> Reference:
         if k not in self.refs:
@@ -115,14 +152,15 @@ class Distiller:
 
     def fit(self, rng: np.random.Generator) -> float:
         tr, cfg = self.tr, self.cfg
+        if not self.data["expert"]:
+            return float("nan")
         d = {k: torch.as_tensor(np.stack(v)).to(tr.device) for k, v in self.data.items()}
         n = len(d["expert"])
         std = tr.model_cfg.posterior_std
         losses = []
-        for _ in range(cfg.epochs):
-            perm = rng.permutation(n)
-            for i in range(0, n, cfg.batch):
-                b = torch.as_tensor(perm[i:i + cfg.batch], device=tr.device)
+        if n:
+            for _ in range(cfg.updates):
+                b = torch.as_tensor(rng.integers(0, n, min(cfg.batch, n)), device=tr.device)
                 obs, tgt = policy_inputs(d["state"][b], d["hm"][b], d["target"][b],
                                          d["target_hm"][b])
                 mu, res = tr.policy.latent(obs, tgt, d["hm"][b])

@@ -533,10 +533,12 @@ class RunOptions:
 
 def train(trainer: Trainer, out: Path, opts: RunOptions,
           on_iteration: Callable[[IterationLog, dict], None] | None = None,
-          step: Callable[[], IterationLog] | None = None) -> dict:
+          step: Callable[[], IterationLog] | None = None,
+          on_save: Callable[[Path], None] | None = None) -> dict:
     """Run iterations (``step``, default :meth:`Trainer.iteration`) until ``minutes`` of wall time (this session) or ``max_iters`` in total;
     checkpoint every ``checkpoint_minutes`` and at the end; evaluate every ``eval_every``
-    iterations and at the end. Returns the last evaluation."""
+    iterations and at the end; ``on_save(out)`` after every checkpoint (a method's own state).
+    Returns the last evaluation."""
     logger = RunLogger(out)
     best = _best_so_far(out)
     t_start = time.perf_counter()
@@ -559,6 +561,8 @@ def train(trainer: Trainer, out: Path, opts: RunOptions,
                 on_iteration(log, row)
             if time.perf_counter() - last_ck >= opts.checkpoint_minutes * 60.0:
                 trainer.save(out, keep_buffer=opts.keep_buffer)
+                if on_save:
+                    on_save(out)
                 logger.plot(trainer.history)
                 last_ck = time.perf_counter()
         ev = trainer.evaluate()
@@ -567,6 +571,8 @@ def train(trainer: Trainer, out: Path, opts: RunOptions,
             trainer.history[-1]["eval_mpjpe_mm"] = ev["eval_mpjpe_mm"]
         _keep_best(trainer, out, ev, best)
         trainer.save(out, keep_buffer=opts.keep_buffer)
+        if on_save:
+            on_save(out)
         logger.plot(trainer.history)
     finally:
         logger.close()

@@ -122,10 +122,20 @@ def test_distillation_learns_from_expert_labels_and_saves_a_tracker(tmp_path, ti
     from freemotion.tracking.tracker import ControlVAETracker
 
     tr = Trainer(tasks[:1], tiny_model, tiny_train, seed=4)
-    d = Distiller(tr, DistillConfig(episodes_per_iter=1, episode_len=4, samples=6, epochs=2))
+    cfg = DistillConfig(episodes_per_iter=1, episode_len=4, samples=6, horizon=0.2, updates=3,
+                        batch=4, threads=1)
+    d = Distiller(tr, cfg)
     logs = [d.iteration() for _ in range(2)]
     assert len(d.data["expert"]) == sum(int(h.mean_episode_len) for h in logs)
     assert all(np.isfinite(h.policy_loss) for h in logs)
     out = tr.save(tmp_path / "distilled.pt")
+    d.save(out)
+    # A resumed run keeps every expert label; a broken data file is a clear error.
+    again = Distiller(Trainer(tasks[:1], tiny_model, tiny_train, seed=4), cfg)
+    assert again.load(out) == len(d.data["expert"])
+    assert np.array_equal(np.stack(again.data["expert"]), np.stack(d.data["expert"]))
+    Distiller.data_path(out).write_bytes(b"not an npz")
+    with pytest.raises(TrackingCheckpointError, match="distillation data"):
+        again.load(out)
     res = ControlVAETracker(out).track(short_clip.slice(0, 8), Scene.flat())
     assert res.clip.num_frames >= 1
