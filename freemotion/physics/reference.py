@@ -113,13 +113,22 @@ class Reference:
 Policy = Callable[[Simulation, int], np.ndarray]
 #: ``progress(windows_done, windows_total)``, called after every control window.
 Progress = Callable[[int, int], None]
+#: ``rewind(sim, window, error) -> window to go back to, or None``: asked after every window with
+#: the mean body error (m) at its end; the simulation is then restored to that window's start.
+Rewind = Callable[[Simulation, int, float], "int | None"]
 
 
 def run_tracking(ref: Reference, policy: Policy, *, stop_on_failure: bool = True,
-                 name: str = "", info: dict | None = None, progress: Progress | None = None):
+                 name: str = "", info: dict | None = None, progress: Progress | None = None,
+                 rewind: Rewind | None = None):
     """Run ``policy(sim, window) -> (23, 3) targets`` (held for the window) or ``(n_sub, 23, 3)``
     (one per simulation step) over the reference; return a
-    :class:`~freemotion.physics.tracker.TrackResult`. ``progress`` is told after each window."""
+    :class:`~freemotion.physics.tracker.TrackResult`. ``progress`` is told after each window.
+
+    With ``rewind`` (SAMCON-style backtracking), a window it answers with an earlier window ``b``
+    is undone: the integration state (physics, controls, solver warm start) saved at the start of window ``b`` is restored and tracking
+    goes on from there (what was recorded after it is overwritten); ``info["rewinds"]`` counts
+    them."""
     from freemotion.physics.tracker import TrackResult
 
     sim = ref.sim
@@ -138,8 +147,14 @@ def run_tracking(ref: Reference, policy: Policy, *, stop_on_failure: bool = True
     failed_step: int | None = None
     reason = ""
     ids = sim.layout.body_ids
+    spec = mujoco.mjtState.mjSTATE_INTEGRATION  # with the solver's warm start: exact replays
+    saved = np.empty((ref.n_windows, mujoco.mj_stateSize(m, spec))) if rewind else None
+    rewinds = 0
     t0 = time.perf_counter()
-    for w in range(ref.n_windows):
+    w = 0
+    while w < ref.n_windows:
+        if saved is not None:
+            mujoco.mj_getState(m, d, saved[w], spec)
         try:
             targets = np.asarray(policy(sim, w))
             if not np.all(np.isfinite(targets)):
@@ -161,6 +176,14 @@ def run_tracking(ref: Reference, policy: Policy, *, stop_on_failure: bool = True
             break
         s = (w + 1) * ref.n_sub
         err = float(np.linalg.norm(d.xpos[ids] - ref.body_pos[s], axis=1).mean())
+        back = rewind(sim, w, err) if rewind is not None and failed_step is None else None
+        if back is not None and 0 <= back <= w:
+            mujoco.mj_setState(m, d, saved[back], spec)
+            mujoco.mj_forward(m, d)
+            sim.control_step = back
+            rewinds += 1
+            w = back
+            continue
         if failed_step is None and err > FAIL_DISTANCE:
             failed_step, reason = s, f"mean body error {err:.2f} m > {FAIL_DISTANCE} m"
         elif failed_step is None and ref.scene.fell_off(d.xpos[ids]):
@@ -171,6 +194,7 @@ def run_tracking(ref: Reference, policy: Policy, *, stop_on_failure: bool = True
         sim.control_step += 1
         if progress is not None:
             progress(w + 1, ref.n_windows)
+        w += 1
     wall = time.perf_counter() - t0
     frames = np.flatnonzero(ref.frame_steps <= done_step)
     lay = sim.layout
@@ -183,4 +207,4 @@ def run_tracking(ref: Reference, policy: Policy, *, stop_on_failure: bool = True
         failed_frame = int(min(np.searchsorted(ref.frame_steps, failed_step), ref.clip.num_frames - 1))
     return TrackResult(clip=clip, success=failed_step is None, failed_frame=failed_frame,
                        reason=reason, wall_s=wall, motion_s=done_step * ref.dt,
-                       info=dict(info or {}))
+                       info={**(info or {}), **({"rewinds": rewinds} if rewind else {})})

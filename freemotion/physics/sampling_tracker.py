@@ -18,6 +18,12 @@ At every control window (20 Hz) the tracker
    orientation and velocity, centre of mass and its velocity, feet, hinge angles) and commits
    the best plan's first window (or, with ``temperature`` > 0, a softmax-weighted average).
 
+When the character ends a window far from the reference while the reference is on the ground
+(``rewind_error``; a stumble after a landing, a fall on its way), the tracker backtracks as
+SAMCON does: the simulation returns to its state ``rewind_s`` earlier and those windows are planned
+again with twice the samples and one more CEM iteration (per ``rewind_levels``), from the warm
+start they had; ``rewinds`` bounds the extra cost per clip.
+
 No force is ever applied to the root: the character is moved by its joint torques and contacts
 only (there is no residual root assistance, optional or not).
 """
@@ -96,6 +102,11 @@ class SamplingConfig:
     per_step: bool = False  # PD targets follow the reference at every simulation step (else held
     #                          per window at the window's end)
     lead: float = 0.0  # s: with per_step, targets are the reference this far ahead
+    rewinds: int = 8  # SAMCON-style backtracking: at most this many per clip (0: off) …
+    rewind_error: float = 0.12  # … when the mean body error (m) at a window's end, the reference
+    #                             on the ground there, exceeds this …
+    rewind_s: float = 0.5  # … go back this far (s) and search again with more effort:
+    rewind_levels: int = 2  # samples ×2 and one more CEM iteration per level, at most this many
     decay: float = 0.9  # warm start: the shifted previous best residual times this (1: no decay)
     temperature: float = 0.0  # 0: commit the best plan; > 0: softmax weights exp(-cost/T/min)
     threads: int = 0  # 0: all CPU cores
@@ -117,11 +128,13 @@ class SamplingTracker:
                 w = replace(cfg.weights, **w)
             cfg = replace(cfg, weights=w, **overrides)
         if (cfg.samples < 3 or cfg.knots < 1 or cfg.horizon <= 0 or cfg.noise < 0
+                or cfg.rewinds < 0 or cfg.rewind_s <= 0 or cfg.rewind_levels < 0
                 or cfg.iterations < 1 or cfg.elites < 1 or cfg.boost_iterations < 0
                 or (cfg.boost_samples != 0 and cfg.boost_samples < 3)):
             raise ValueError(f"bad sampling config {cfg}: need samples >= 3, knots >= 1, "
                              "horizon > 0, noise >= 0, iterations >= 1, elites >= 1, "
-                             "boost_iterations >= 0, boost_samples 0 or >= 3")
+                             "boost_iterations >= 0, boost_samples 0 or >= 3, rewinds >= 0, "
+                             "rewind_s > 0, rewind_levels >= 0")
         self.config = cfg
         self.stop_on_failure = stop_on_failure
 
@@ -134,7 +147,8 @@ class SamplingTracker:
         try:
             result = run_tracking(ref, planner.plan, stop_on_failure=self.stop_on_failure,
                                   name=self.name, info={"config": _jsonable(asdict(self.config))},
-                                  progress=progress)
+                                  progress=progress,
+                                  rewind=planner.rewind if self.config.rewinds > 0 else None)
         finally:
             planner.close()
         result.info["rollout_steps"] = planner.rollout_steps
@@ -173,6 +187,12 @@ class _Planner:
             self.step_targets = ref.angles[ahead] + (self.offsets if self.offsets is not None
                                                      else 0.0)
         self.rollout_steps = 0
+        # Backtracking: the warm start each window began with, the effort level per window.
+        self.ground = ~flight_steps(ref, 0.0)
+        self.rewind_windows = max(1, int(round(cfg.rewind_s / (ref.n_sub * ref.dt))))
+        self.rewinds_used = 0
+        self.level: dict[int, int] = {}
+        self.start_residual: dict[int, np.ndarray] = {}
         self._state = np.empty(mujoco.mj_stateSize(m, self.spec))
         # Knot interpolation matrix: windows x knots (linear between knots).
         w = np.linspace(0.0, 1.0, self.n_win)
@@ -195,8 +215,26 @@ class _Planner:
             t = t + self.offsets[mids]
         return t
 
+    def rewind(self, sim: Simulation, window: int, err: float) -> int | None:
+        """The window to go back to after ``window`` ended ``err`` (m) off the reference, or
+        None (see the module docstring)."""
+        cfg, ref = self.cfg, self.ref
+        s = min((window + 1) * ref.n_sub, len(self.ground) - 1)
+        if (self.rewinds_used >= cfg.rewinds or err <= cfg.rewind_error or not self.ground[s]
+                or self.level.get(window, 0) >= cfg.rewind_levels):
+            return None
+        back = max(0, window + 1 - self.rewind_windows)
+        for k in range(back, window + 1):
+            self.level[k] = self.level.get(k, 0) + 1
+        self.rewinds_used += 1
+        self.residual = self.start_residual[back]
+        return back
+
     def plan(self, sim: Simulation, window: int) -> np.ndarray:
         cfg, ref, m = self.cfg, self.ref, self.model
+        if cfg.rewinds > 0:
+            self.start_residual[window] = self.residual
+            self.start_residual.pop(window - self.rewind_windows - 1, None)
         K, W = cfg.samples, self.n_win
         nominal = cfg.decay * np.concatenate([self.residual[1:], self.residual[-1:]], axis=0)
         if cfg.per_step:
@@ -213,6 +251,8 @@ class _Planner:
         n_it = cfg.iterations + (cfg.boost_iterations if boost else 0)
         if boost and cfg.boost_samples:
             K = cfg.boost_samples
+        level = self.level.get(window, 0)
+        K, n_it = K * 2 ** level, n_it + level
         for it in range(n_it):
             knots = mean[None] + std[None] * self.rng.standard_normal((K, cfg.knots, 23, 3))
             if it == 0:

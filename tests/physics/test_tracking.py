@@ -126,3 +126,34 @@ def test_feedforward_offsets_hold_a_standing_pose_better_than_plain_pd():
                            + scale * off[w * ref.n_sub + ref.n_sub // 2], stop_on_failure=False)
         errs.append(tracking_metrics(clip, res.clip)["mpjpe_mm"])
     assert errs[1] < errs[0]
+
+
+def test_rewinding_restores_the_exact_state_and_redoes_the_windows(clip):
+    """Backtracking (run_tracking's ``rewind``) restores the full physics state: a policy that
+    depends on the state only replays the same trajectory after a rewind."""
+    from freemotion.physics.reference import Reference, run_tracking
+
+    def policy(sim, w):
+        return ref.window_targets(w, 1)[0] + 0.01 * np.tanh(sim.data.qvel[6:75]).reshape(23, 3)
+
+    asked: list[int] = []
+
+    def rewind(sim, w, err):
+        asked.append(w)
+        return 2 if w == 5 and asked.count(5) == 1 else None
+
+    ref = Reference(clip.slice(0, 12), Scene.flat())
+    plain = run_tracking(ref, policy, stop_on_failure=False)
+    back = run_tracking(ref, policy, stop_on_failure=False, rewind=rewind)
+    assert back.info["rewinds"] == 1 and asked.count(5) == 2 and asked.count(3) == 2
+    assert np.array_equal(plain.clip.root_pos, back.clip.root_pos)
+    assert np.array_equal(plain.clip.angles, back.clip.angles)
+
+
+def test_sampling_tracker_rewinds_after_a_stumble_and_counts_them(clip):
+    # A rewind threshold below any real error makes every grounded window ask for one: the
+    # budget bounds them, and the result still covers the whole clip.
+    res = SamplingTracker(samples=8, iterations=1, horizon=0.2, rewind_error=0.0, rewinds=3,
+                          rewind_s=0.1, seed=0).track(clip.slice(0, 10), Scene.flat())
+    assert res.info["rewinds"] == 3
+    assert res.clip.num_frames == 10
