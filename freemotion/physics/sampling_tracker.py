@@ -2,7 +2,9 @@
 
 At every control window (20 Hz) the tracker
 
-1. builds a nominal plan over ``horizon`` seconds: the reference hinge angles at each window's end
+1. builds a nominal plan over ``horizon`` seconds (``jump_horizon`` within ``jump_horizon`` of a
+   flight phase of at least ``jump_flight`` s, so that a take-off is planned through its landing
+   and the landing through its recovery): the reference hinge angles at each window's end
    plus the feed-forward offsets of :mod:`freemotion.physics.feedforward` (inverse dynamics of
    the reference turned into PD target offsets) plus a residual, warm-started from the previous
    window's best residual shifted by one window;
@@ -89,6 +91,11 @@ class SamplingConfig:
 
     samples: int = 32
     horizon: float = 0.5  # s: long enough to see a slow topple coming
+    jump_horizon: float = 0.8  # s: the horizon of windows that see a jump coming (a flight phase
+    #                            of at least ``jump_flight`` s), so a take-off is planned through
+    #                            to its landing (docs/physics.md; ≤ horizon: off)
+    jump_flight: float = 0.4  # s: shorter flights (a running stride's: 0.2–0.25 s in CMU 02_03)
+    #                           keep ``horizon``
     knots: int = 2
     noise: float = 0.05  # rad, std of the knot perturbations at the legs (times NOISE_SCALE)
     per_joint_noise: bool = True  # scale the noise per joint (NOISE_SCALE) or use it flat
@@ -102,7 +109,8 @@ class SamplingConfig:
     per_step: bool = False  # PD targets follow the reference at every simulation step (else held
     #                          per window at the window's end)
     lead: float = 0.0  # s: with per_step, targets are the reference this far ahead
-    rewinds: int = 8  # SAMCON-style backtracking: at most this many per clip (0: off) …
+    rewinds: int = 0  # SAMCON-style backtracking: at most this many per clip (0: off; see
+    #                   docs/physics.md for why it is off by default) …
     rewind_error: float = 0.12  # … when the mean body error (m) at a window's end, the reference
     #                             on the ground there, exceeds this …
     rewind_s: float = 0.5  # … go back this far (s) and search again with more effort:
@@ -128,6 +136,7 @@ class SamplingTracker:
                 w = replace(cfg.weights, **w)
             cfg = replace(cfg, weights=w, **overrides)
         if (cfg.samples < 3 or cfg.knots < 1 or cfg.horizon <= 0 or cfg.noise < 0
+                or cfg.jump_flight < 0
                 or cfg.rewinds < 0 or cfg.rewind_s <= 0 or cfg.rewind_levels < 0
                 or cfg.iterations < 1 or cfg.elites < 1 or cfg.boost_iterations < 0
                 or (cfg.boost_samples != 0 and cfg.boost_samples < 3)):
@@ -161,12 +170,19 @@ class _Planner:
         self.cfg = cfg
         sim: Simulation = ref.sim
         self.model = sim.model
-        self.n_win = max(1, int(round(cfg.horizon / (ref.n_sub * ref.dt))))
+        def windows(horizon_s: float) -> int:
+            return max(1, int(round(horizon_s / (ref.n_sub * ref.dt))))
+
+        self.n_win = windows(cfg.horizon)
         self.n_steps = self.n_win * ref.n_sub
+        # Windows whose long horizon holds a jump's flight plan over the long horizon.
+        self.n_win_jump = max(self.n_win, windows(cfg.jump_horizon))
+        self.jump = (flight_steps(ref, cfg.jump_flight) if self.n_win_jump > self.n_win
+                     else None)
         nthread = cfg.threads or os.cpu_count() or 1
         self.datas = [mujoco.MjData(self.model) for _ in range(nthread)]
         self.rng = np.random.default_rng(cfg.seed)
-        self.residual = np.zeros((self.n_win, 23, 3))
+        self.residual = np.zeros((self.n_win_jump, 23, 3))
         self.spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
         m = self.model
         self.qpos_at = 1  # FULLPHYSICS = time, qpos, qvel, act, …
@@ -194,13 +210,15 @@ class _Planner:
         self.level: dict[int, int] = {}
         self.start_residual: dict[int, np.ndarray] = {}
         self._state = np.empty(mujoco.mj_stateSize(m, self.spec))
-        # Knot interpolation matrix: windows x knots (linear between knots).
-        w = np.linspace(0.0, 1.0, self.n_win)
-        k = np.linspace(0.0, 1.0, cfg.knots) if cfg.knots > 1 else np.zeros(1)
-        self.interp = np.clip(1.0 - np.abs(w[:, None] - k[None, :]) * max(cfg.knots - 1, 1), 0, 1)
-        if cfg.knots == 1:
-            self.interp = np.ones((self.n_win, 1))
-        self.interp /= self.interp.sum(axis=1, keepdims=True)
+        self.interp = {n: knot_interpolation(n, cfg.knots) for n in {self.n_win, self.n_win_jump}}
+
+    def windows_at(self, window: int) -> int:
+        """Planning horizon (windows) of ``window``: the long one from ``jump_horizon`` before a
+        jump's flight phase until ``jump_horizon`` after its landing (the recovery)."""
+        if self.jump is None:
+            return self.n_win
+        s, n = window * self.ref.n_sub, self.n_win_jump * self.ref.n_sub
+        return self.n_win_jump if bool(self.jump[max(0, s - n):s + n].any()) else self.n_win
 
     def close(self) -> None:
         self.datas.clear()
@@ -235,11 +253,12 @@ class _Planner:
         if cfg.rewinds > 0:
             self.start_residual[window] = self.residual
             self.start_residual.pop(window - self.rewind_windows - 1, None)
-        K, W = cfg.samples, self.n_win
-        nominal = cfg.decay * np.concatenate([self.residual[1:], self.residual[-1:]], axis=0)
+        K, W = cfg.samples, self.windows_at(window)
+        shifted = cfg.decay * np.concatenate([self.residual[1:], self.residual[-1:]], axis=0)
+        nominal = shifted[:W]
         if cfg.per_step:
             s0 = window * ref.n_sub
-            idx = np.minimum(s0 + np.arange(self.n_steps), len(self.step_targets) - 1)
+            idx = np.minimum(s0 + np.arange(W * ref.n_sub), len(self.step_targets) - 1)
             base = self.step_targets[idx]  # S, 23, 3
         else:
             base = self.nominal_targets(window, W)
@@ -257,7 +276,7 @@ class _Planner:
             knots = mean[None] + std[None] * self.rng.standard_normal((K, cfg.knots, 23, 3))
             if it == 0:
                 knots[0] = 0.0
-            res = nominal[None] + np.einsum("wk,bkij->bwij", self.interp, knots)
+            res = nominal[None] + np.einsum("wk,bkij->bwij", self.interp[W], knots)
             if it == 0:
                 res[1] = 0.0  # the plain reference (and feed-forward) plan
             cost = self._rollout_cost(base[None], res, window)
@@ -272,7 +291,8 @@ class _Planner:
                 elite = knots[order[:min(cfg.elites, K)]]
                 mean = elite.mean(axis=0)
                 std = np.maximum(elite.std(axis=0), 0.1 * self.std)
-        self.residual = best_res
+        # Past a short plan, the longer warm start carries on (for the next jump window).
+        self.residual = np.concatenate([best_res, shifted[W:]], axis=0)
         if cfg.per_step:
             return base[:ref.n_sub] + best_res[0]
         return base[0] + best_res[0]
@@ -292,17 +312,17 @@ class _Planner:
     def _rollout_cost(self, base: np.ndarray, res: np.ndarray, window: int) -> np.ndarray:
         """Cost of plans ``base`` (1, W or S, 23, 3) + ``res`` (K, W, 23, 3)."""
         ref, m = self.ref, self.model
-        K = res.shape[0]
-        if base.shape[1] == self.n_win:
-            ctrl = np.zeros((K, self.n_win, m.nu))
+        K, W = res.shape[:2]
+        if base.shape[1] == W:
+            ctrl = np.zeros((K, W, m.nu))
             ref.sim.actuators.targets_to_ctrl(base + res, ctrl)
             ctrl = np.repeat(ctrl, ref.n_sub, axis=1)  # K, S, nu
         else:
-            ctrl = np.zeros((K, self.n_steps, m.nu))
+            ctrl = np.zeros((K, base.shape[1], m.nu))
             ref.sim.actuators.targets_to_ctrl(base + np.repeat(res, ref.n_sub, axis=1), ctrl)
         state, sens = mj_rollout.rollout(m, self.datas, self._state[None], ctrl,
                                          persistent_pool=True)
-        self.rollout_steps += K * self.n_steps
+        self.rollout_steps += K * ctrl.shape[1]
         return self._cost(state, sens, window * ref.n_sub)
 
     def _cost(self, state: np.ndarray, sens: np.ndarray, step0: int) -> np.ndarray:
@@ -334,6 +354,17 @@ class _Planner:
              + wts.feet * err[:, :, self.feet].mean(-1) + wts.fall * (d_world > 0.35))
         total = c.mean(axis=1)
         return np.where(np.isfinite(total), total, np.inf)
+
+
+def knot_interpolation(windows: int, knots: int) -> np.ndarray:
+    """(windows, knots) weights that spread ``knots`` residual knots linearly over ``windows``
+    control windows (rows sum to 1)."""
+    if knots == 1:
+        return np.ones((windows, 1))
+    w = np.linspace(0.0, 1.0, windows)
+    k = np.linspace(0.0, 1.0, knots)
+    out = np.clip(1.0 - np.abs(w[:, None] - k[None, :]) * (knots - 1), 0, 1)
+    return out / out.sum(axis=1, keepdims=True)
 
 
 def _jsonable(d):

@@ -157,3 +157,23 @@ def test_sampling_tracker_rewinds_after_a_stumble_and_counts_them(clip):
                           rewind_s=0.1, seed=0).track(clip.slice(0, 10), Scene.flat())
     assert res.info["rewinds"] == 3
     assert res.clip.num_frames == 10
+
+
+def test_jump_windows_plan_over_the_long_horizon(clip):
+    from freemotion.physics.reference import Reference
+    from freemotion.physics.sampling_tracker import SamplingConfig, _Planner
+
+    ref = Reference(clip.slice(0, 40), Scene.flat())
+    planner = _Planner(ref, SamplingConfig(samples=4, iterations=1, threads=1, horizon=0.25,
+                                           jump_horizon=0.5))
+    assert planner.jump is not None and not planner.jump.any()  # stepping never leaves the ground
+    assert planner.windows_at(0) == planner.n_win == 5
+    # A (pretend) jump's flight from 0.6 s to 0.8 s: windows (0.05 s each) plan long from the
+    # first whose 0.5 s look-ahead reaches it (0.15 s) to the last starting < 0.5 s after it.
+    planner.jump = np.zeros(len(ref.qpos), bool)
+    planner.jump[round(0.6 / ref.dt):round(0.8 / ref.dt)] = True
+    long = [w for w in range(ref.n_windows) if planner.windows_at(w) == planner.n_win_jump]
+    assert planner.n_win_jump == 10 and long == list(range(3, 26))
+    targets = planner.plan(ref.sim, 20)
+    assert targets.shape == (23, 3) and np.isfinite(targets).all()
+    assert planner.residual.shape == (10, 23, 3)
