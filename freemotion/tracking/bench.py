@@ -46,12 +46,13 @@ def _summary(runs: list[dict]) -> dict:
 
 
 def bench_tracking(tracker: str = "controlvae", *, policy: str | Path | None = None,
-                   cmu_dir: str | Path | None = "/work/shared/mocap/cmu", terrain: bool = True,
+                   cmu_dir: str | Path | None = None, terrain: bool = True,
                    max_clips: int | None = None) -> dict:
-    """See the module docstring. Top-level keys: ``success_rate``, ``mpjpe_mm``,
-    ``wall_s_per_motion_s``, ``train_wall_s``, ``tracker``, ``checkpoint``, ``by_scene``,
-    ``by_source``, ``runs``."""
+    """See the module docstring (``cmu_dir`` default: :func:`freemotion.paths.cmu_dir`).
+    Top-level keys: ``success_rate``, ``mpjpe_mm``, ``wall_s_per_motion_s``, ``train_wall_s``,
+    ``tracker``, ``checkpoint``, ``by_scene``, ``by_source``, ``runs``."""
     import freemotion.tracking.tracker  # noqa: F401  (registers controlvae)
+    from freemotion.paths import cmu_dir as shared_cmu_dir
     from freemotion.physics.metrics import tracking_metrics
     from freemotion.physics.tracker import make_tracker
 
@@ -60,7 +61,8 @@ def bench_tracking(tracker: str = "controlvae", *, policy: str | Path | None = N
     scenes = [Scene.parse(s) for s in (BENCH_SCENES if terrain else BENCH_SCENES[:1])]
     runs = []
     wall = motion = 0.0
-    for source, clip in bench_clips(cmu_dir, max_clips):
+    for source, clip in bench_clips(cmu_dir if cmu_dir is not None else shared_cmu_dir(),
+                                    max_clips):
         for sc in scenes:
             res = trk.track(clip, sc)
             m = tracking_metrics(clip, res.clip)

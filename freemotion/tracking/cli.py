@@ -166,7 +166,8 @@ def register(app: typer.Typer, *, bench_app: typer.Typer, eval_app: typer.Typer)
     @bench_app.command("controlvae")
     def bench_cmd(
         policy: Optional[Path] = typer.Option(None, help="Checkpoint (default: the shipped one)."),
-        cmu: Path = typer.Option(Path("/work/shared/mocap/cmu"), help="Folder of CMU BVH clips."),
+        cmu: Optional[Path] = typer.Option(None, help="Folder of CMU BVH clips (default: "
+                                                      "mocap/cmu in the shared folder)."),
         terrain: bool = typer.Option(True, "--terrain/--flat-only",
                                      help="Also run every clip on rough terrain and stones."),
         max_clips: Optional[int] = typer.Option(None, help="Use at most this many CMU clips."),
