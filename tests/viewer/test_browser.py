@@ -109,7 +109,9 @@ def test_canvas_is_drawn_with_both_sides_coloured(page, tmp_path):
 
 
 def test_play_advances_the_frame_counter(page):
-    page.evaluate("viewer.pause(); viewer.seek(0); viewer.setSpeed(0.5)")  # 4 s of playing
+    # Slow enough (20 s of playing) that a stall of the loaded machine cannot reach the end,
+    # where playback stops by itself and the second click would start it again.
+    page.evaluate("viewer.pause(); viewer.seek(0); viewer.setSpeed(0.1)")
     assert page.evaluate("document.getElementById('fm-frame').textContent").startswith("frame 0 /")
     page.click("#fm-play")
     assert page.evaluate("viewer.state.playing") is True
