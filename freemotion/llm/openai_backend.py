@@ -19,7 +19,7 @@ from .base import ChatModel
 from .endpoints import check_base_url, host_of
 from .errors import LLMConfigError, LLMResponseError
 from .retries import describe, translate_sdk_error, with_delay_cap
-from .types import Completion, GenerationParams, Message, int_or_none
+from .types import Completion, GenerationParams, Message, sdk_completion
 
 __all__ = [
     "OPENAI_DEFAULT_BASE_URL",
@@ -214,15 +214,7 @@ class OpenAIChatModel(ChatModel):
             raise LLMResponseError(
                 f"{where} sent an empty answer for model {self.model!r} (finish_reason={stop_reason!r})"
             )
-        usage = getattr(response, "usage", None)
-        return Completion(
-            text=text,
-            model=str(getattr(response, "model", None) or self.model),
-            input_tokens=int_or_none(getattr(usage, "prompt_tokens", None)),
-            output_tokens=int_or_none(getattr(usage, "completion_tokens", None)),
-            latency_s=latency,
-            cached=False,
-            attempts=attempts,
-            stop_reason=str(stop_reason) if stop_reason is not None else None,
-        )
+        return sdk_completion(text, response, model=self.model,
+                              usage_keys=("prompt_tokens", "completion_tokens"), latency_s=latency,
+                              attempts=attempts, stop_reason=stop_reason)
 

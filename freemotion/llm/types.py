@@ -106,6 +106,24 @@ class Completion:
     stop_reason: str | None = field(default=None)
 
 
+def sdk_completion(text: str, response: object, *, model: str, usage_keys: tuple[str, str],
+                   latency_s: float, attempts: int, stop_reason: object) -> Completion:
+    """The :class:`Completion` of an SDK ``response`` object: the model it names (else
+    ``model``) and the token counts under its ``usage`` (``usage_keys``: the provider's names
+    for the input and output counts)."""
+    usage = getattr(response, "usage", None)
+    return Completion(
+        text=text,
+        model=str(getattr(response, "model", None) or model),
+        input_tokens=int_or_none(getattr(usage, usage_keys[0], None)),
+        output_tokens=int_or_none(getattr(usage, usage_keys[1], None)),
+        latency_s=latency_s,
+        cached=False,
+        attempts=attempts,
+        stop_reason=str(stop_reason) if stop_reason is not None else None,
+    )
+
+
 def int_or_none(value: object) -> int | None:
     """A token count from a provider's usage object: an int, or None when absent or odd."""
     return value if isinstance(value, int) and not isinstance(value, bool) else None

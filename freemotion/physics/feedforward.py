@@ -141,14 +141,19 @@ def feedforward_at_steps(ref) -> np.ndarray:
 def flight_steps(ref, min_duration: float = 0.0) -> np.ndarray:
     """(steps + 1,) bool: whether neither foot of the reference is on the ground at each
     simulation step (nearest frame), keeping only flight phases of at least ``min_duration`` s
-    (a jump's, not a running stride's)."""
+    (a jump's, not a running stride's; :func:`long_phases`)."""
     _, _, contacts = reference_torques(ref.sim, ref.clip, ref.scene)
     frame = np.minimum(np.round(np.arange(len(ref.qpos)) * ref.dt * ref.clip.fps).astype(int),
                        ref.clip.num_frames - 1)
-    flight = ~contacts[frame].any(axis=1)
-    out = np.zeros_like(flight)
-    edges = np.flatnonzero(np.diff(np.concatenate([[0], flight.astype(int), [0]])))
+    return long_phases(~contacts[frame].any(axis=1), min_duration, ref.dt)
+
+
+def long_phases(flags: np.ndarray, min_duration: float, dt: float) -> np.ndarray:
+    """``flags`` (per step of ``dt`` s) with the runs of True shorter than ``min_duration`` s
+    cleared."""
+    out = np.zeros_like(flags)
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], flags.astype(int), [0]])))
     for a, b in zip(edges[::2], edges[1::2]):
-        if (b - a) * ref.dt >= min_duration:
+        if (b - a) * dt >= min_duration:
             out[a:b] = True
     return out

@@ -41,7 +41,8 @@ from mujoco import rollout as mj_rollout
 
 from freemotion.body.skeleton import SKELETON
 from freemotion.motion.clip import Clip
-from freemotion.physics.feedforward import feedforward_at_steps, flight_steps
+from freemotion.physics.feedforward import (feedforward_at_steps, flight_steps,
+                                            long_phases)
 from freemotion.physics.reference import Progress, Reference, run_tracking
 from freemotion.physics.scene import Scene
 from freemotion.physics.sim import Simulation
@@ -177,8 +178,10 @@ class _Planner:
         self.n_steps = self.n_win * ref.n_sub
         # Windows whose long horizon holds a jump's flight plan over the long horizon.
         self.n_win_jump = max(self.n_win, windows(cfg.jump_horizon))
-        self.jump = (flight_steps(ref, cfg.jump_flight) if self.n_win_jump > self.n_win
-                     else None)
+        # The reference's flight phases (the contacts come from its inverse dynamics: once).
+        flight = flight_steps(ref)
+        self.jump = (long_phases(flight, cfg.jump_flight, ref.dt)
+                     if self.n_win_jump > self.n_win else None)
         nthread = cfg.threads or os.cpu_count() or 1
         self.datas = [mujoco.MjData(self.model) for _ in range(nthread)]
         self.rng = np.random.default_rng(cfg.seed)
@@ -195,7 +198,7 @@ class _Planner:
         self.std = cfg.noise * (noise_scale() if cfg.per_joint_noise else np.ones((23, 3)))
         self.offsets = (cfg.feedforward * feedforward_at_steps(ref) if cfg.feedforward
                         else None)
-        self.flight = (flight_steps(ref, cfg.boost_flight)
+        self.flight = (long_phases(flight, cfg.boost_flight, ref.dt)
                        if cfg.boost_iterations > 0 or cfg.boost_samples > 0 else None)
         if cfg.per_step:
             n = len(ref.angles)
@@ -204,7 +207,7 @@ class _Planner:
                                                      else 0.0)
         self.rollout_steps = 0
         # Backtracking: the warm start each window began with, the effort level per window.
-        self.ground = ~flight_steps(ref, 0.0)
+        self.ground = ~flight
         self.rewind_windows = max(1, int(round(cfg.rewind_s / (ref.n_sub * ref.dt))))
         self.rewinds_used = 0
         self.level: dict[int, int] = {}
