@@ -27,6 +27,7 @@ class ActionModeName(str, Enum):
 class MethodName(str, Enum):
     controlvae = "controlvae"
     distill = "distill"
+    ppo = "ppo"
 
 
 class DeviceName(str, Enum):
@@ -75,7 +76,9 @@ def register(app: typer.Typer, *, bench_app: typer.Typer, eval_app: typer.Typer)
         method: MethodName = typer.Option(MethodName.controlvae,
                                           help="controlvae: model-based (world model); distill: "
                                                "behaviour cloning of the sampling tracker with "
-                                               "DAgger relabelling."),
+                                               "DAgger relabelling; ppo: model-free PPO on "
+                                               "the simulation (--workers rollout "
+                                               "processes)."),
         seed: int = typer.Option(0),
         threads: int = typer.Option(0, help="torch threads for training (0: torch's default)."),
     ) -> None:
@@ -110,7 +113,9 @@ def register(app: typer.Typer, *, bench_app: typer.Typer, eval_app: typer.Typer)
                     tasks.append(Task.build(c, sc, min_frames=min_frames,
                                             name=f"{p.stem}@{sc.type}"))
         try:
-            trainer = Trainer(tasks, model_cfg, train_cfg, device=device.value, workers=workers,
+            # PPO keeps its own rollout workers; the trainer then evaluates in this process.
+            trainer = Trainer(tasks, model_cfg, train_cfg, device=device.value,
+                              workers=0 if method == MethodName.ppo else workers,
                               seed=seed, config_name=config.value)
             if resume and out.exists():
                 trainer.load(out, buffer=keep_buffer)
@@ -135,6 +140,7 @@ def register(app: typer.Typer, *, bench_app: typer.Typer, eval_app: typer.Typer)
                            it=log.iteration, stats=stats)
 
             step = on_save = None
+            ppo = None
             if method == MethodName.distill:
                 from freemotion.tracking.distill import Distiller
 
@@ -146,10 +152,26 @@ def register(app: typer.Typer, *, bench_app: typer.Typer, eval_app: typer.Typer)
                         _fail(str(e))
                     console.print(f"resumed {n} expert-labelled states")
                 step, on_save = distiller.iteration, distiller.save
-            ev = train(trainer, out, RunOptions(minutes=minutes, max_iters=max_iters,
-                                                checkpoint_minutes=checkpoint_minutes,
-                                                eval_every=eval_every, keep_buffer=keep_buffer),
-                       on_iteration=on_iteration, step=step, on_save=on_save)
+            elif method == MethodName.ppo:
+                from freemotion.tracking.ppo import PPO, PPO_CONFIGS
+
+                ppo = PPO(trainer, PPO_CONFIGS[config.value], workers=workers)
+                if resume and out.exists():
+                    try:
+                        if ppo.load(out):
+                            console.print("resumed the PPO value network and action std")
+                    except TrackingCheckpointError as e:
+                        _fail(str(e))
+                step, on_save = ppo.iteration, ppo.save
+            try:
+                ev = train(trainer, out, RunOptions(minutes=minutes, max_iters=max_iters,
+                                                    checkpoint_minutes=checkpoint_minutes,
+                                                    eval_every=eval_every,
+                                                    keep_buffer=keep_buffer),
+                           on_iteration=on_iteration, step=step, on_save=on_save)
+            finally:
+                if ppo is not None:
+                    ppo.close()
         summary = {"checkpoint": str(out), "iteration": trainer.counters.iteration,
                    "env_steps": trainer.counters.env_steps,
                    "train_wall_s": round(trainer.counters.train_wall_s, 1),
@@ -171,16 +193,21 @@ def register(app: typer.Typer, *, bench_app: typer.Typer, eval_app: typer.Typer)
         terrain: bool = typer.Option(True, "--terrain/--flat-only",
                                      help="Also run every clip on rough terrain and stones."),
         max_clips: Optional[int] = typer.Option(None, help="Use at most this many CMU clips."),
+        tracker: str = typer.Option("controlvae", help="Tracker to measure on the same runs: "
+                                                       "controlvae, sampling or pd (side by "
+                                                       "side)."),
         as_json: bool = typer.Option(False, "--json", help="Print one JSON object."),
     ) -> None:
-        """Success rate, MPJPE and speed of the controlvae tracker on CMU and interpolated
-        clips, with and without terrain."""
+        """Success rate, MPJPE and speed of the controlvae tracker (or ``--tracker``) on CMU
+        and interpolated clips, with and without terrain."""
+        from freemotion.physics.tracker import TrackerError
         from freemotion.tracking.bench import bench_tracking
         from freemotion.tracking.checkpoint import TrackingCheckpointError
 
         try:
-            res = bench_tracking(policy=policy, cmu_dir=cmu, terrain=terrain, max_clips=max_clips)
-        except TrackingCheckpointError as e:
+            res = bench_tracking(tracker, policy=policy, cmu_dir=cmu, terrain=terrain,
+                                 max_clips=max_clips)
+        except (TrackingCheckpointError, TrackerError) as e:
             _fail(str(e))
         if as_json:
             typer.echo(json.dumps(res))
@@ -188,3 +215,31 @@ def register(app: typer.Typer, *, bench_app: typer.Typer, eval_app: typer.Typer)
             for k, v in res.items():
                 if k != "runs":
                     typer.echo(f"{k}: {v}")
+
+    @bench_app.command("distill-labels")
+    def labels_cmd(
+        clip: Optional[Path] = typer.Option(None, help="Clip (.bvh, .npz) whose expert run is "
+                                                       "probed (default: CMU 02_02 in the "
+                                                       "shared folder)."),
+        seeds: int = typer.Option(6, help="Re-plans per probed state."),
+        every: int = typer.Option(5, help="Probe every N control windows."),
+        data: Optional[Path] = typer.Option(None, help="A <ckpt>.distill.npz: also measure how "
+                                                       "much of its labels an MLP predicts "
+                                                       "from the student's inputs."),
+        as_json: bool = typer.Option(False, "--json", help="Print one JSON object."),
+    ) -> None:
+        """Label noise of the sampling tracker as a distillation expert (see
+        freemotion.tracking.label_study)."""
+        from freemotion.paths import cmu_dir
+        from freemotion.tracking.checkpoint import TrackingCheckpointError
+        from freemotion.tracking.data import TrackingDataError, load_clip
+        from freemotion.tracking.label_study import label_predictability, label_spread
+
+        path = clip if clip is not None else cmu_dir() / "02_02.bvh"
+        try:
+            res = {"spread": label_spread(load_clip(path), seeds=seeds, every=every)}
+            if data is not None:
+                res["predictability"] = label_predictability(data)
+        except (TrackingDataError, TrackingCheckpointError) as e:
+            _fail(str(e))
+        typer.echo(json.dumps(res) if as_json else "\n".join(f"{k}: {v}" for k, v in res.items()))

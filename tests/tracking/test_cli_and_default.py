@@ -46,3 +46,17 @@ def test_default_checkpoint_loads_and_is_small():
     manifest = json.loads(DEFAULT_CHECKPOINT.with_suffix(".json").read_text())
     assert manifest["command"].startswith("freemotion train-tracker") or "train-tracker" in manifest["command"]
     assert manifest["clips"]
+
+
+def test_bench_controlvae_measures_any_tracker_on_the_same_runs(tmp_path):
+    # An empty CMU folder leaves the physics package's interpolated clips (4 on flat ground).
+    args = ["bench", "controlvae", "--cmu", str(tmp_path), "--flat-only", "--json"]
+    r = CliRunner().invoke(app, args + ["--tracker", "pd"])
+    assert r.exit_code == 0, r.output
+    res = json.loads(r.stdout.strip().splitlines()[-1])
+    assert res["tracker"] == "pd" and len(res["runs"]) == 4
+    assert set(res["by_scene"]) == {"flat"} and set(res["by_source"]) == {"interpolated"}
+    assert 0.0 <= res["success_rate"] <= 1.0 and res["wall_s_per_motion_s"] > 0
+    r = CliRunner().invoke(app, args + ["--tracker", "nope"])
+    assert r.exit_code != 0
+    assert "unknown tracker 'nope'" in r.output and "sampling" in r.output
