@@ -52,7 +52,8 @@ def test_tiny_ppo_run_checkpoints_resumes_and_rejects_a_broken_state(tmp_path, s
     assert json.loads(r.stdout.strip().splitlines()[-1])["iteration"] == 1
     state = PPO.state_path(out)
     assert state.is_file()
-    r = CliRunner().invoke(app, args + ["--max-iters", "2", "--resume"])
+    # The resumed run collects in a spawned worker process instead of this one.
+    r = CliRunner().invoke(app, args + ["--max-iters", "2", "--resume", "--workers", "1"])
     assert r.exit_code == 0, r.output
     assert "resumed the PPO value network" in r.output
     assert json.loads(r.stdout.strip().splitlines()[-1])["iteration"] == 2
