@@ -219,23 +219,26 @@ def rollout(W: dict, state_dict: dict, log_std: np.ndarray, starts: list[tuple[i
         base = np.stack([bases[e.task][f] for e, f in zip(env_list, f1)])
         with torch.no_grad():
             mean, _ = _mean_action(pol, *(torch.as_tensor(x) for x in (st, hm, tg, tg_hm, base)))
-        mean = mean.numpy()
-        a = (mean + std * rng.standard_normal(mean.shape)).astype(np.float32)
-        z = (a - mean) / std
-        logp = (-0.5 * z * z - np.log(std) - 0.5 * math.log(2 * math.pi)).sum(-1)
+        a_t = mean + torch.as_tensor(std * rng.standard_normal(mean.shape), dtype=mean.dtype)
+        logp = _log_prob(a_t, mean, torch.as_tensor(log_std, dtype=mean.dtype)).numpy()
+        a = a_t.numpy()
         executed = np.clip(a, ACT_LO.numpy(), ACT_HI.numpy())
         for i, e in enumerate(env_list):
             task, sim = tasks[e.task], W["env_sims"][i]
             out["state"][i, t_], out["hm"][i, t_] = st[i], hm[i]
             out["target"][i, t_], out["target_hm"][i, t_] = tg[i], tg_hm[i]
             out["base"][i, t_], out["action"][i, t_], out["logp"][i, t_] = base[i], a[i], logp[i]
-            failed = False
+            # After a divergence the step's next state stays the last finite one: a terminal
+            # step's next value is multiplied by 0, and NaN · 0 would still be NaN.
+            s = st[i]
             try:
                 sim.step(executed[i].reshape(23, 3).astype(np.float64))
-                s = pack_state(sim.state())
-                failed = not np.all(np.isfinite(s))
+                s_new = pack_state(sim.state())
+                failed = not np.all(np.isfinite(s_new))
+                if not failed:
+                    s = s_new
             except SimulationDiverged:
-                failed, s = True, st[i]
+                failed = True
             if not failed:
                 r, err = tracking_reward(s, tg[i], reward)
                 failed = err > fail_distance or task.scene.fell_off(s[:, :3])
@@ -256,7 +259,7 @@ def rollout(W: dict, state_dict: dict, log_std: np.ndarray, starts: list[tuple[i
                 ended.append((e.task, e.start, list(e.errors), failed))
                 k, f = next_start()
                 env_list[i] = _Env(k, f, f, np.empty(0), np.empty(0), [])
-                W["pool"].put(task, sim)  # the pool keeps one simulation per scene
+                W["pool"].put(task, sim)  # free simulations are kept per scene
                 W["env_sims"][i] = W["pool"].get(tasks[k])
                 _start(W, env_list[i], W["env_sims"][i])
     out["ended"] = ended
