@@ -80,6 +80,16 @@ def act(policy: Policy, state: np.ndarray, hm: np.ndarray, target: np.ndarray,
     return a.astype(np.float32)
 
 
+def start_episode(sim: Simulation, task: Task, frame: int) -> tuple[np.ndarray, np.ndarray]:
+    """Reset ``sim`` to ``task``'s clip at ``frame`` (lifted out of the ground); returns the
+    packed (24, 13) state and its (121,) height map."""
+    mujoco.mj_resetData(sim.model, sim.data)
+    sim.set_from_clip(task.clip, frame)
+    lift_out_of_ground(sim)
+    s = pack_state(sim.state())
+    return s, state_height_maps(task.scene, s[None])[0]
+
+
 def lift_out_of_ground(sim: Simulation) -> None:
     """Raise the character so that its lowest geom is just above the scene's ground."""
     m, d = sim.model, sim.data
@@ -149,13 +159,9 @@ def run_episodes(policy: Policy, tasks: list[Task], episodes: list[Episode], *,
     failed = [False] * n
     active = list(range(n))
     for i, (e, sim) in enumerate(zip(episodes, sims)):
-        task = tasks[e.task]
-        mujoco.mj_resetData(sim.model, sim.data)
-        sim.set_from_clip(task.clip, e.start)
-        lift_out_of_ground(sim)
-        s = pack_state(sim.state())
+        s, hm = start_episode(sim, tasks[e.task], e.start)
         states[i].append(s)
-        hms[i].append(state_height_maps(task.scene, s[None])[0])
+        hms[i].append(hm)
     step = 0
     while active:
         idx = [tasks[episodes[i].task] for i in active]
@@ -212,6 +218,11 @@ def _init_worker(task_specs: list[dict], model_cfg: dict) -> None:
     _W["pool"] = SimPool()
 
 
+def _apply(args: tuple):
+    fn, job = args
+    return fn(_W, job)
+
+
 def _work(args: tuple) -> list[EpisodeResult]:
     state_dict, episodes, kwargs = args
     pol = _W["policy"]
@@ -226,7 +237,9 @@ class Collector:
     def __init__(self, tasks: list[Task], model_cfg: ModelConfig, workers: int = 0):
         self.tasks = tasks
         self.workers = workers
+        self.model_cfg = model_cfg
         self.pool = SimPool()
+        self._local: dict | None = None
         self._procs = None
         if workers > 0:
             from dataclasses import asdict
@@ -246,6 +259,18 @@ class Collector:
         for res in self._procs.map(_work, jobs):
             out += res
         return out
+
+    def map(self, fn, jobs: list) -> list:
+        """``[fn(state, job) for job in jobs]``, spread over the workers (or in this process).
+        ``fn`` is a module-level function; ``state`` is its process's dict of ``tasks``,
+        ``policy`` (to load weights into) and simulation ``pool``, which persists between calls
+        (anything ``fn`` stores there is found again by a later job in the same process)."""
+        if self._procs is None:
+            if self._local is None:
+                self._local = {"tasks": self.tasks, "policy": Policy(self.model_cfg),
+                               "pool": self.pool}
+            return [fn(self._local, job) for job in jobs]
+        return self._procs.map(_apply, [(fn, job) for job in jobs], chunksize=1)
 
     def close(self) -> None:
         if self._procs is not None:

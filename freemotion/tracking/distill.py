@@ -28,7 +28,6 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-import mujoco
 import numpy as np
 import torch
 
@@ -36,8 +35,8 @@ from freemotion.physics.reference import Reference
 from freemotion.physics.sampling_tracker import SamplingConfig, _Planner
 from freemotion.physics.sim import SimulationDiverged
 from freemotion.tracking.checkpoint import TrackingCheckpointError
-from freemotion.tracking.collect import (EpisodeResult, act, decode_action, lift_out_of_ground,
-                                         policy_inputs)
+from freemotion.tracking.collect import (EpisodeResult, act, decode_action, policy_inputs,
+                                         start_episode)
 from freemotion.tracking.features import pack_state, state_height_maps
 from freemotion.tracking.networks import kl_divergence
 from freemotion.tracking.train import IterationLog, Trainer
@@ -112,14 +111,11 @@ class Distiller:
     def rollout(self, k: int, start: int, beta: float, rng: np.random.Generator) -> EpisodeResult:
         task, ref = self.tr.tasks[k], self.ref(k)
         sim = ref.sim
-        mujoco.mj_resetData(sim.model, sim.data)
-        sim.set_from_clip(task.clip, start)
-        lift_out_of_ground(sim)
+        s, hm = start_episode(sim, task, start)
         planner = _Planner(ref, self.sampling)
         base = task.action_base(self.tr.model_cfg.action_mode)
         pol = self.tr.sync_cpu_policy()
-        s = pack_state(sim.state())
-        states, hms, actions, errors = [s], [state_height_maps(task.scene, s[None])[0]], [], []
+        states, hms, actions, errors = [s], [hm], [], []
         failed = False
         last = min(task.num_frames - 1, start + self.cfg.episode_len)
         for f in range(start + 1, last + 1):

@@ -47,14 +47,18 @@ def label_spread(clip: Clip, scene: Scene | None = None, *, seeds: int = 6, ever
     saved = np.empty(mujoco.mj_stateSize(sim.model, spec))
     spread, offset, memory = [], [], []
     last = min(ref.n_windows, task.num_frames - 1)
+
+    def restore() -> None:
+        mujoco.mj_setState(sim.model, sim.data, saved, spec)
+        mujoco.mj_forward(sim.model, sim.data)
+
     for w in range(last):
         if w and w % every == 0:
             mujoco.mj_getState(sim.model, sim.data, saved, spec)
             residual, rng = planner.residual.copy(), planner.rng
             labels = []
             for k in range(seeds):
-                mujoco.mj_setState(sim.model, sim.data, saved, spec)
-                mujoco.mj_forward(sim.model, sim.data)
+                restore()
                 planner.residual = residual.copy()
                 planner.rng = np.random.default_rng(10_000 + 97 * w + k)
                 labels.append(planner.plan(sim, w).reshape(-1))
@@ -62,8 +66,7 @@ def label_spread(clip: Clip, scene: Scene | None = None, *, seeds: int = 6, ever
             spread.append(float(L.std(axis=0).mean()))
             offset.append(float(np.abs(L.mean(axis=0) - base[w + 1]).mean()))
             memory.append(float(np.abs(residual[1]).mean()))  # the shifted warm start's first step
-            mujoco.mj_setState(sim.model, sim.data, saved, spec)
-            mujoco.mj_forward(sim.model, sim.data)
+            restore()
             planner.residual, planner.rng = residual, rng
         sim.step(planner.plan(sim, w))
     planner.close()

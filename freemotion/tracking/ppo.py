@@ -32,23 +32,20 @@ The value network, its optimiser and the action std are saved beside the checkpo
 from __future__ import annotations
 
 import math
-import multiprocessing as mp
 import pickle
 import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
-import mujoco
 import numpy as np
 import torch
 from torch import nn
 
 from freemotion.physics.sampling_tracker import noise_scale
 from freemotion.physics.sim import SimulationDiverged
-from freemotion.tracking import collect
 from freemotion.tracking.checkpoint import TrackingCheckpointError
-from freemotion.tracking.collect import (ACT_HI, ACT_LO, EpisodeResult, SimPool,
-                                         lift_out_of_ground, policy_inputs)
+from freemotion.tracking.collect import (ACT_HI, ACT_LO, Collector, EpisodeResult,
+                                         policy_inputs, start_episode)
 from freemotion.tracking.features import HM_DIM, OBS_DIM, TARGET_EXTRA, pack_state, state_height_maps
 from freemotion.tracking.networks import Policy, kl_divergence, mlp
 from freemotion.tracking.train import IterationLog, Trainer
@@ -154,48 +151,45 @@ def _log_prob(a: torch.Tensor, mean: torch.Tensor, log_std: torch.Tensor) -> tor
 # --- rollouts (in a worker process or in this one) ---------------------------------------------
 @dataclass
 class _Env:
+    """One persistent episode: its task, start frame, current frame, simulation and state."""
+
     task: int
     start: int
     frame: int
+    sim: object
     state: np.ndarray
     hm: np.ndarray
     errors: list[float]
 
 
-def _start(W: dict, env: _Env, sim) -> None:
-    t = W["tasks"][env.task]
-    mujoco.mj_resetData(sim.model, sim.data)
-    sim.set_from_clip(t.clip, env.start)
-    lift_out_of_ground(sim)
-    env.state = pack_state(sim.state())
-    env.hm = state_height_maps(t.scene, env.state[None])[0]
-
-
-def rollout(W: dict, state_dict: dict, log_std: np.ndarray, starts: list[tuple[int, int]],
-            envs: int, horizon: int, fail_distance: float, reward: RewardWeights,
-            seed: int) -> dict:
-    """Advance ``envs`` persistent episodes (kept in ``W``) by ``horizon`` steps; new episodes
-    start at ``starts`` (task, frame) in order (then at random frames). Returns the step arrays
-    (E, T, …) and the ended episodes."""
-    tasks, pol = W["tasks"], W["policy"]
+def rollout(W: dict, job: tuple) -> dict:
+    """Advance the persistent episodes kept in ``W`` (a :meth:`Collector.map` state) by
+    ``horizon`` steps. ``job`` = (policy state dict, log std, starts, envs, horizon,
+    fail_distance, reward weights, seed): new episodes start at ``starts`` (task, frame) in
+    order, then at random frames. Returns the step arrays (E, T, …) and the ended episodes."""
+    state_dict, log_std, starts, envs, horizon, fail_distance, reward, seed = job
+    tasks, pol, pool = W["tasks"], W["policy"], W["pool"]
     pol.load_state_dict(state_dict)
     pol.eval()
     rng = np.random.default_rng(seed)
     queue = list(starts)
+    bases = W.setdefault("bases", {})
 
-    def next_start() -> tuple[int, int]:
+    def begin() -> _Env:
         if queue:
-            return queue.pop(0)
-        k = int(rng.integers(len(tasks)))
-        return k, int(rng.integers(max(tasks[k].num_frames - 1, 1)))
+            k, f = queue.pop(0)
+        else:
+            k = int(rng.integers(len(tasks)))
+            f = int(rng.integers(max(tasks[k].num_frames - 1, 1)))
+        if k not in bases:
+            bases[k] = tasks[k].action_base(pol.cfg.action_mode)
+        sim = pool.get(tasks[k])
+        s, hm = start_episode(sim, tasks[k], f)
+        return _Env(k, f, f, sim, s, hm, [])
 
-    if "envs" not in W or len(W["envs"]) != envs:
-        W["envs"] = [_Env(*next_start(), 0, np.empty(0), np.empty(0), []) for _ in range(envs)]
-        W["env_sims"] = [None] * envs
-        for i, e in enumerate(W["envs"]):
-            e.frame = e.start
-            W["env_sims"][i] = W["pool"].get(tasks[e.task])
-            _start(W, e, W["env_sims"][i])
+    if len(W.get("envs", ())) != envs:
+        W["envs"] = [begin() for _ in range(envs)]
+    env_list: list[_Env] = W["envs"]
     E, T = envs, horizon
     keys = {"state": (24, 13), "hm": (HM_DIM,), "target": (24, 13), "target_hm": (HM_DIM,),
             "base": (69,), "action": (69,), "next_state": (24, 13), "next_hm": (HM_DIM,),
@@ -205,12 +199,9 @@ def rollout(W: dict, state_dict: dict, log_std: np.ndarray, starts: list[tuple[i
                terminal=np.zeros((E, T), bool), end=np.zeros((E, T), bool))
     ended: list[tuple[int, int, list[float], bool]] = []
     std = np.exp(log_std).astype(np.float32)
-    bases = W.setdefault("bases", {})
+    log_std_t = torch.as_tensor(log_std, dtype=torch.float32)
+    lo, hi = ACT_LO.numpy(), ACT_HI.numpy()
     for t_ in range(T):
-        env_list = W["envs"]
-        for e in env_list:
-            if e.task not in bases:
-                bases[e.task] = tasks[e.task].action_base(pol.cfg.action_mode)
         f1 = [min(e.frame + 1, tasks[e.task].num_frames - 1) for e in env_list]
         st = np.stack([e.state for e in env_list])
         hm = np.stack([e.hm for e in env_list])
@@ -220,20 +211,21 @@ def rollout(W: dict, state_dict: dict, log_std: np.ndarray, starts: list[tuple[i
         with torch.no_grad():
             mean, _ = _mean_action(pol, *(torch.as_tensor(x) for x in (st, hm, tg, tg_hm, base)))
         a_t = mean + torch.as_tensor(std * rng.standard_normal(mean.shape), dtype=mean.dtype)
-        logp = _log_prob(a_t, mean, torch.as_tensor(log_std, dtype=mean.dtype)).numpy()
+        logp = _log_prob(a_t, mean, log_std_t).numpy()
         a = a_t.numpy()
-        executed = np.clip(a, ACT_LO.numpy(), ACT_HI.numpy())
+        executed = np.clip(a, lo, hi)
+        for name, v in (("state", st), ("hm", hm), ("target", tg), ("target_hm", tg_hm),
+                        ("base", base), ("action", a)):
+            out[name][:, t_] = v
+        out["logp"][:, t_] = logp
         for i, e in enumerate(env_list):
-            task, sim = tasks[e.task], W["env_sims"][i]
-            out["state"][i, t_], out["hm"][i, t_] = st[i], hm[i]
-            out["target"][i, t_], out["target_hm"][i, t_] = tg[i], tg_hm[i]
-            out["base"][i, t_], out["action"][i, t_], out["logp"][i, t_] = base[i], a[i], logp[i]
+            task = tasks[e.task]
             # After a divergence the step's next state stays the last finite one: a terminal
             # step's next value is multiplied by 0, and NaN · 0 would still be NaN.
             s = st[i]
             try:
-                sim.step(executed[i].reshape(23, 3).astype(np.float64))
-                s_new = pack_state(sim.state())
+                e.sim.step(executed[i].reshape(23, 3).astype(np.float64))
+                s_new = pack_state(e.sim.state())
                 failed = not np.all(np.isfinite(s_new))
                 if not failed:
                     s = s_new
@@ -253,22 +245,13 @@ def rollout(W: dict, state_dict: dict, log_std: np.ndarray, starts: list[tuple[i
             out["next_state"][i, t_], out["next_hm"][i, t_] = e.state, e.hm
             out["next_target"][i, t_] = task.ref_states[f2]
             out["next_target_hm"][i, t_] = task.ref_hm[f2]
-            done = e.frame >= task.num_frames - 1
-            if failed or done:
+            if failed or e.frame >= task.num_frames - 1:
                 out["terminal"][i, t_], out["end"][i, t_] = failed, True
                 ended.append((e.task, e.start, list(e.errors), failed))
-                k, f = next_start()
-                env_list[i] = _Env(k, f, f, np.empty(0), np.empty(0), [])
-                W["pool"].put(task, sim)  # free simulations are kept per scene
-                W["env_sims"][i] = W["pool"].get(tasks[k])
-                _start(W, env_list[i], W["env_sims"][i])
+                pool.put(task, e.sim)
+                env_list[i] = begin()
     out["ended"] = ended
     return out
-
-
-def _work(args: tuple) -> dict:
-    """Worker-process entry (after :func:`freemotion.tracking.collect._init_worker`)."""
-    return rollout(collect._W, *args)
 
 
 # --- the trainer ------------------------------------------------------------------------------
@@ -288,8 +271,10 @@ class PPO:
             g["lr"] = cfg.lr
         self.opt_value = torch.optim.Adam(list(self.value.parameters()) + [self.log_std],
                                           lr=cfg.value_lr)
-        self._pool = None
-        self._local: dict | None = None
+        self.collector = Collector(trainer.tasks, trainer.model_cfg, workers)
+        # The std never collapses below a tenth of its start.
+        self.log_std_floor = torch.as_tensor(np.log(0.1 * cfg.init_std * std_scale()),
+                                             dtype=torch.float32, device=dev)
 
     @staticmethod
     def state_path(ckpt: str | Path) -> Path:
@@ -323,10 +308,7 @@ class PPO:
         return True
 
     def close(self) -> None:
-        if self._pool is not None:
-            self._pool.close()
-            self._pool.join()
-            self._pool = None
+        self.collector.close()
 
     def _collect(self) -> list[dict]:
         tr, cfg = self.tr, self.cfg
@@ -338,16 +320,7 @@ class PPO:
         seed = int(tr.rng.integers(2**31))
         jobs = [(sd, log_std, starts[i::n], cfg.envs, cfg.horizon, tr.cfg.fail_distance,
                  cfg.reward, seed + 7919 * i) for i in range(n)]
-        if self.workers == 0:
-            if self._local is None:
-                self._local = {"tasks": tr.tasks, "policy": Policy(tr.model_cfg),
-                               "pool": SimPool()}
-            return [rollout(self._local, *jobs[0])]
-        if self._pool is None:
-            ctx = mp.get_context("spawn")
-            self._pool = ctx.Pool(self.workers, initializer=collect._init_worker,
-                                  initargs=([t.spec() for t in tr.tasks], asdict(tr.model_cfg)))
-        return self._pool.map(_work, jobs)
+        return self.collector.map(rollout, jobs)
 
     def iteration(self) -> IterationLog:
         tr, cfg = self.tr, self.cfg
@@ -402,20 +375,17 @@ class PPO:
                 kls.append(float(kl.detach()))
                 v_losses.append(float(vloss.detach()))
         tr.policy.eval()
-        with torch.no_grad():  # the std never collapses below a tenth of its start
-            floor = torch.as_tensor(np.log(0.1 * cfg.init_std * std_scale()),
-                                    dtype=torch.float32, device=dev)
-            self.log_std.copy_(torch.maximum(self.log_std, floor))
+        with torch.no_grad():
+            self.log_std.copy_(torch.maximum(self.log_std, self.log_std_floor))
         t2 = time.perf_counter()
         tr.counters.policy_updates += len(pol_losses)
         tr.counters.env_steps += N
         tr.counters.iteration += 1
         tr.counters.train_wall_s += t2 - t0
-        errs = np.concatenate([np.asarray(p["reward"]).reshape(-1) for p in parts])
         log = IterationLog(
             iteration=tr.counters.iteration, env_steps=tr.counters.env_steps,
             train_wall_s=tr.counters.train_wall_s, world_loss=float(np.mean(v_losses)),
-            policy_loss=float(np.mean(pol_losses)), track_loss=float(errs.mean()),
+            policy_loss=float(np.mean(pol_losses)), track_loss=float(d["reward"].mean()),
             kl=float(np.mean(kls)), kl_weight=tr.kl_weight(),
             episode_success=float(np.mean([not f for *_, f in ended])) if ended else float("nan"),
             mean_error_m=float(np.mean([np.mean(e) for _, _, e, _ in ended])) if ended
