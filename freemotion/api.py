@@ -35,8 +35,6 @@ from typing import Any, Callable
 
 from freemotion.motion.clip import Clip
 
-TRACKERS = ("auto", "controlvae", "sampling", "none")
-
 #: The run folder's files, named once.
 KINEMATIC = "motion_kinematic.npz"
 MOTION = "motion.npz"
@@ -88,22 +86,6 @@ def _stage(report: dict, name: str, say: Callable[[str, str], None]):
     return _Timer()
 
 
-#: What ``--tracker auto`` runs. The training-free sampling tracker: measured on this project's
-#: benchmark it tracks every CMU walk/run/jump clip to the end, while the shipped ControlVAE
-#: checkpoint (a short CPU training) succeeds on 18 % of its benchmark runs (docs/tracking.md).
-AUTO_TRACKER = "sampling"
-#: Sampling-tracker settings of the pipeline: twice the samples of the tracker's defaults. Keyframe
-#: clips are rougher than mocap; measured on the builtin walk, 32/64 samples fell at frame 65 of
-#: 68 while 64/128 tracked it to the end (81 mm). Costs about twice the wall time.
-PIPELINE_SAMPLING_OPTIONS = {"samples": 64, "boost_samples": 128}
-
-
-def _choose_tracker(name: str) -> str:
-    if name not in TRACKERS:
-        raise PipelineError(f"unknown tracker {name!r}; choose one of: {', '.join(TRACKERS)}")
-    return AUTO_TRACKER if name == "auto" else name
-
-
 def _keyframe_infos(run, parts, size: int = 256):
     """Keyframe markers for the viewer: time, texts and a picture of each keyframe's pose."""
     from freemotion.render import CameraState, Renderer
@@ -150,11 +132,12 @@ def generate(
         scene: a :class:`~freemotion.physics.scene.Scene`, a scene file, a scene type name, or
             None for flat ground.
         out: the run folder (default ``runs/<timestamp>``).
-        tracker: ``auto`` (:data:`AUTO_TRACKER`), ``controlvae`` (the learned tracker, with
-            ``policy`` or the shipped checkpoint), ``sampling`` or ``none``.
+        tracker: a name of :func:`freemotion.tracking.registry.tracker_names`: ``auto`` (the
+            recommended tracker), ``sampling``, ``pd``, ``controlvae`` (the learned tracker, with
+            ``policy`` or the shipped checkpoint) or ``none``.
         resume: continue an interrupted run in ``out``.
-        tracker_options: keyword options of the tracker (default for ``sampling``:
-            :data:`PIPELINE_SAMPLING_OPTIONS`).
+        tracker_options: keyword options of the tracker, over the registry's defaults
+            (:data:`freemotion.tracking.registry.TRACKERS`).
         progress: called as ``progress(stage, line)`` while running.
     Returns:
         the :class:`Result`; everything is also on disk in ``out``.
@@ -169,7 +152,12 @@ def generate(
         raise PipelineError(f"{folder} already holds files; pass resume=True (--resume) to "
                             "continue that run, or choose another folder")
     folder.mkdir(parents=True, exist_ok=True)
-    tracker_name = _choose_tracker(tracker)
+    from freemotion.tracking.registry import TrackerError, resolve_tracker
+
+    try:
+        tracker_name = resolve_tracker(tracker)
+    except TrackerError as e:
+        raise PipelineError(str(e)) from None
     scene_obj = Scene.parse(scene)
     parts = scene_obj.parts()
     report: dict[str, Any] = {"instruction": text, "scene": scene_obj.to_dict(),
@@ -217,15 +205,10 @@ def generate(
             tracked = Clip.load(folder / TRACKED)
             report["tracking"] = json.loads((folder / TRACKING).read_text())
         else:
-            from freemotion.physics.metrics import tracking_metrics
-            from freemotion.physics.tracker import make_tracker
+            from freemotion.tracking.metrics import tracking_metrics
+            from freemotion.tracking.registry import make_tracker
 
-            if tracker_options is not None:
-                options = dict(tracker_options)
-            elif tracker_name == "sampling":
-                options = dict(PIPELINE_SAMPLING_OPTIONS)
-            else:
-                options = {}
+            options = dict(tracker_options or {})
             if tracker_name == "controlvae" and policy:
                 options["policy"] = policy
             result = make_tracker(tracker_name, **options).track(kinematic, scene_obj)

@@ -25,6 +25,7 @@ _COMMAND_MODULES = (
     "freemotion.motion.cli",
     "freemotion.physics.cli",
     "freemotion.tracking.cli",
+    "freemotion.tracking.learned.cli",
     "freemotion.agents.cli",
     "freemotion.viewer.cli",
     "freemotion.tasks.cli",

@@ -1,89 +1,142 @@
-"""Benchmark of the learned tracker: CMU and interpolated clips, flat ground and terrain.
+"""Benchmarks of the simulation and of the trackers; each returns one JSON-ready dict.
 
-:func:`bench_tracking` tracks every clip with ``controlvae`` (or any registered tracker) in each
-scene and returns the PHC-style success rate, global MPJPE (mm, over the frames tracked), wall
-seconds per simulated second, and the training wall time of the checkpoint; ``runs`` lists every
-(clip, scene) run and ``by_scene`` / ``by_source`` the same numbers per group.
-
-Clips: the CMU BVH files in ``cmu_dir`` (imported at 20 fps by the motion package) and the
-physics package's interpolated keyframe clips (:data:`freemotion.physics.synthetic.SYNTHETIC_CLIPS`).
-Scenes: flat, and with ``terrain`` also rough terrain and stepping stones (default parameters).
+* :func:`bench_sim`: simulated seconds per wall second, single thread, PD to a clip (standing,
+  stepping in place) on flat ground and on a rough height field. ``realtime_factor`` is the
+  worst case.
+* :func:`bench_tracking`: a tracker over reference clips (CMU clips imported by
+  ``freemotion.motion.bvh.read_bvh`` and retargeted by ``freemotion.motion.retarget.retarget``,
+  and the synthetic keyframe clips): per-clip success, MPJPE, wall (and CPU) seconds per second
+  of motion; totals over all clips, and the machine's load average (other jobs share the cores,
+  so wall time depends on them; CPU time much less).
 """
 
 from __future__ import annotations
 
+import os
+import time
 from pathlib import Path
+from typing import Callable
 
+import mujoco
 import numpy as np
 
+from freemotion.motion.clip import Clip
+from freemotion.tracking.reference import Reference
 from freemotion.physics.scene import Scene
+from freemotion.tracking.synthetic import SYNTHETIC_CLIPS
+from freemotion.paths import cmu_dir
 
-BENCH_SCENES = ("flat", "terrain", "stepping_stones")
-
-
-def bench_clips(cmu_dir: str | Path | None = None, max_clips: int | None = None) -> list:
-    """(source, clip) pairs: CMU clips from ``cmu_dir`` (if it exists) and the synthetic ones."""
-    from freemotion.physics.synthetic import SYNTHETIC_CLIPS
-    from freemotion.tracking.data import load_clip
-
-    out = []
-    if cmu_dir is not None and Path(cmu_dir).is_dir():
-        files = sorted(Path(cmu_dir).glob("*.bvh"))[:max_clips]
-        out += [("cmu", load_clip(f)) for f in files]
-    for name, make in SYNTHETIC_CLIPS.items():
-        c = make()
-        c.meta["name"] = name
-        out.append(("interpolated", c))
-    return out
+CMU_DIR = cmu_dir()
+#: CMU clips the tracking benchmark uses by default: walk, run, jump (any other file of CMU_DIR
+#: can be named with ``clips``, e.g. 143_18 sit down, 143_23 punching).
+CMU_CLIPS = ("02_02", "02_03", "02_04")
 
 
-def _summary(runs: list[dict]) -> dict:
-    if not runs:
-        return {"success_rate": 0.0, "mpjpe_mm": None, "runs": 0}
-    return {"success_rate": float(np.mean([r["success"] for r in runs])),
-            "mpjpe_mm": float(np.mean([r["mpjpe_mm"] for r in runs])),
-            "runs": len(runs)}
+def bench_sim(seconds: float = 5.0) -> dict:
+    """Real-time factor of the bare simulation (no sampling): PD targets from a clip, one thread."""
+    scenes = {"flat": Scene.flat(), "terrain": Scene("terrain", {"kind": "rough"}, seed=0)}
+    motions = {"standing": SYNTHETIC_CLIPS["standing"](seconds),
+               "stepping": SYNTHETIC_CLIPS["stepping_in_place"](max(1, int(seconds // 2.4)))}
+    cases = []
+    for sname, scene in scenes.items():
+        for mname, clip in motions.items():
+            ref = Reference(clip, scene)
+            sim = ref.sim
+            m, d = sim.model, sim.data
+            q0, v0 = ref.start_state()
+            mujoco.mj_resetData(m, d)
+            d.qpos[:], d.qvel[:] = q0, v0
+            mujoco.mj_forward(m, d)
+            t0 = time.perf_counter()
+            for w in range(ref.n_windows):
+                sim.actuators.targets_to_ctrl(ref.window_targets(w, 1)[0], d.ctrl)
+                mujoco.mj_step(m, d, nstep=ref.n_sub)
+            wall = time.perf_counter() - t0
+            simulated = ref.n_windows * ref.n_sub * ref.dt
+            cases.append({"scene": sname, "motion": mname, "simulated_s": simulated,
+                          "wall_s": wall, "realtime_factor": simulated / wall,
+                          "steps_per_s": ref.n_windows * ref.n_sub / wall,
+                          "final_pelvis_z": float(d.qpos[sim.layout.root_qpos + 2])})
+    return {"benchmark": "sim", "timestep_s": float(ref.dt), "threads": 1,
+            "realtime_factor": min(c["realtime_factor"] for c in cases), "cases": cases}
 
 
-def bench_tracking(tracker: str = "controlvae", *, policy: str | Path | None = None,
-                   cmu_dir: str | Path | None = None, terrain: bool = True,
-                   max_clips: int | None = None) -> dict:
-    """See the module docstring (``cmu_dir`` default: :func:`freemotion.paths.cmu_dir`).
-    Top-level keys: ``success_rate``, ``mpjpe_mm``, ``wall_s_per_motion_s``, ``train_wall_s``,
-    ``tracker``, ``checkpoint``, ``by_scene``, ``by_source``, ``runs``."""
-    import freemotion.tracking.tracker  # noqa: F401  (registers controlvae)
-    from freemotion.paths import cmu_dir as shared_cmu_dir
-    from freemotion.physics.metrics import tracking_metrics
-    from freemotion.physics.tracker import make_tracker
+def load_cmu(name: str, max_seconds: float | None = None) -> Clip | None:
+    """A CMU clip retargeted to the skeleton (``freemotion.motion.bvh.read_bvh`` then
+    ``freemotion.motion.retarget.retarget``, 20 fps), cut to ``max_seconds``; None when
+    ``CMU_DIR`` has no such file."""
+    from freemotion.motion.bvh import read_bvh
+    from freemotion.motion.retarget import retarget
 
-    opts = {"policy": policy} if tracker == "controlvae" else {}
-    trk = make_tracker(tracker, **opts)
-    scenes = [Scene.parse(s) for s in (BENCH_SCENES if terrain else BENCH_SCENES[:1])]
-    runs = []
-    wall = motion = 0.0
-    for source, clip in bench_clips(cmu_dir if cmu_dir is not None else shared_cmu_dir(),
-                                    max_clips):
-        for sc in scenes:
-            res = trk.track(clip, sc)
-            m = tracking_metrics(clip, res.clip)
-            wall += res.wall_s
-            motion += res.motion_s
-            runs.append({"clip": clip.meta.get("name", ""), "source": source, "scene": sc.type,
-                         "success": bool(res.success), "mpjpe_mm": round(m["mpjpe_mm"], 1),
-                         "failed_frame": res.failed_frame, "frames": clip.num_frames,
-                         "reason": res.reason,
-                         "wall_s_per_motion_s": round(res.wall_s_per_motion_s, 3)})
-    counters = getattr(trk, "counters", {})
-    out = {
-        "tracker": tracker,
-        "checkpoint": str(getattr(trk, "path", "")),
-        **{k: v for k, v in _summary(runs).items() if k != "runs"},
-        "wall_s_per_motion_s": wall / max(motion, 1e-9),
-        "train_wall_s": float(counters.get("train_wall_s", 0.0)),
-        "train_env_steps": int(counters.get("env_steps", 0)),
-        "by_scene": {s.type: _summary([r for r in runs if r["scene"] == s.type]) for s in scenes},
-        "by_source": {src: _summary([r for r in runs if r["source"] == src])
-                      for src in sorted({r["source"] for r in runs})},
-        "runs": runs,
+    path = CMU_DIR / f"{name}.bvh"
+    if not path.exists():
+        return None
+    clip = retarget(read_bvh(path))
+    clip.meta.setdefault("name", name)
+    if max_seconds is not None:
+        clip = clip.slice(0, int(max_seconds * clip.fps) + 1)
+    return clip
+
+
+def reference_clips(names: list[str] | None = None,
+                    max_seconds: float | None = None) -> tuple[dict[str, Clip], list[str]]:
+    """Clips by name (CMU names and synthetic names); the second value lists what was skipped."""
+    wanted = names or [*CMU_CLIPS, *SYNTHETIC_CLIPS]
+    out: dict[str, Clip] = {}
+    skipped: list[str] = []
+    for n in wanted:
+        if n.removeprefix("synthetic:") in SYNTHETIC_CLIPS:
+            n = n.removeprefix("synthetic:")
+            clip = SYNTHETIC_CLIPS[n]()
+            if max_seconds is not None:
+                clip = clip.slice(0, int(max_seconds * clip.fps) + 1)
+            out[f"synthetic:{n}"] = clip
+        else:
+            n = n.removeprefix("cmu:")
+            clip = load_cmu(n, max_seconds)
+            if clip is None:
+                skipped.append(f"{n} (no {n}.bvh in {CMU_DIR.resolve()})")
+            else:
+                out[f"cmu:{n}"] = clip
+    return out, skipped
+
+
+def bench_tracking(tracker_name: str = "sampling", clips: list[str] | None = None,
+                   max_seconds: float | None = None, progress: Callable[[str], None] | None = None,
+                   **tracker_options) -> dict:
+    """Track every clip in a flat scene; per-clip and overall success, MPJPE, speed."""
+    from freemotion.tracking.metrics import tracking_metrics
+    from freemotion.tracking.registry import make_tracker
+
+    tracker = make_tracker(tracker_name, **tracker_options)
+    refs, skipped = reference_clips(clips, max_seconds)
+    rows = []
+    load_start = os.getloadavg()[0]
+    for name, clip in refs.items():
+        if progress:
+            progress(name)
+        cpu0 = time.process_time()
+        res = tracker.track(clip, Scene.flat())
+        cpu = time.process_time() - cpu0
+        m = tracking_metrics(clip, res.clip)
+        rows.append({"clip": name, "success": bool(res.success and m["success"]),
+                     "mpjpe_mm": m["mpjpe_mm"], "mpjpe_local_mm": m["mpjpe_local_mm"],
+                     "accel_error": m["accel_error"], "failed_frame": m["failed_frame"],
+                     "reason": res.reason, "motion_s": res.motion_s,
+                     "reference_s": clip.duration, "wall_s": res.wall_s,
+                     "wall_s_per_motion_s": res.wall_s_per_motion_s,
+                     "cpu_s_per_motion_s": cpu / max(res.motion_s, 1e-9)})
+    total_motion = sum(r["motion_s"] for r in rows)
+    frames = [r["mpjpe_mm"] for r in rows]
+    return {
+        "benchmark": "tracking", "tracker": tracker_name, "threads": os.cpu_count(),
+        "success_rate": float(np.mean([r["success"] for r in rows])) if rows else 0.0,
+        "mpjpe_mm": float(np.mean(frames)) if frames else None,
+        "wall_s_per_motion_s": (sum(r["wall_s"] for r in rows) / total_motion
+                                if total_motion else None),
+        "cpu_s_per_motion_s": (sum(r["cpu_s_per_motion_s"] * r["motion_s"] for r in rows)
+                               / total_motion if total_motion else None),
+        "load_avg_1min": {"start": load_start, "end": os.getloadavg()[0]},
+        "max_seconds": max_seconds, "options": tracker_options,
+        "clips": rows, "skipped": skipped,
     }
-    return out

@@ -1,245 +1,183 @@
-"""``freemotion train-tracker`` and ``freemotion bench controlvae``."""
+"""Commands of the tracking package: ``freemotion track``, ``freemotion bench sim``,
+``freemotion bench tracking``."""
 
 from __future__ import annotations
 
 import json
-import sys
-from enum import Enum
 from pathlib import Path
 from typing import Optional
 
 import typer
 from rich.console import Console
 
-
-class ConfigName(str, Enum):
-    cpu = "cpu"
-    paper = "paper"
-    tiny = "tiny"
+err = Console(stderr=True)
 
 
-class ActionModeName(str, Enum):
-    absolute = "absolute"
-    residual = "residual"
-    feedforward = "feedforward"
+def _load_clip(spec: str):
+    from freemotion.motion.clip import Clip, ClipError
+
+    if spec.startswith("synthetic:"):
+        from freemotion.tracking.synthetic import SYNTHETIC_CLIPS
+
+        name = spec.split(":", 1)[1]
+        if name not in SYNTHETIC_CLIPS:
+            raise typer.BadParameter(f"unknown synthetic clip {name!r}; choose from "
+                                     f"{', '.join(SYNTHETIC_CLIPS)}")
+        return SYNTHETIC_CLIPS[name]()
+    if spec.lower().endswith(".bvh"):
+        from freemotion.motion.bvh import read_bvh
+        from freemotion.motion.retarget import retarget
+
+        try:
+            clip = retarget(read_bvh(spec))
+        except (OSError, ValueError) as e:
+            raise typer.BadParameter(f"cannot import {spec}: {e}") from None
+        clip.meta.setdefault("name", Path(spec).stem)
+        return clip
+    try:
+        return Clip.load(spec)
+    except ClipError as e:
+        raise typer.BadParameter(str(e)) from None
 
 
-class MethodName(str, Enum):
-    controlvae = "controlvae"
-    distill = "distill"
-    ppo = "ppo"
-
-
-class DeviceName(str, Enum):
-    cpu = "cpu"
-    cuda = "cuda"
-
-
-def _fail(message: str) -> None:
-    Console(stderr=True).print(f"[red]error:[/red] {message}")
-    raise typer.Exit(code=2)
+def _write_bvh(clip, path: Path) -> bool:
+    """Write a BVH with the motion package's exporter; False when it is not there."""
+    try:
+        from freemotion.motion.export_bvh import export_bvh
+    except ImportError:
+        try:
+            from freemotion.motion.bvh import write_bvh as export_bvh  # the brief's name
+        except ImportError:
+            return False
+    export_bvh(clip, path)
+    return True
 
 
 def register(app: typer.Typer, *, bench_app: typer.Typer, eval_app: typer.Typer) -> None:
-    import freemotion.tracking.tracker  # noqa: F401  (registers the controlvae tracker)
-
-    @app.command("train-tracker")
-    def train_tracker(
-        clips: list[Path] = typer.Argument(..., help="Clip files (.npz, .bvh) or folders of them."),
-        out: Path = typer.Option(..., "--out", help="Checkpoint file to write (and resume)."),
-        scene: list[str] = typer.Option(["flat"], "--scene",
-                                        help="Scene(s) every clip is trained in: flat, terrain, "
-                                             "stepping_stones, objects or a scene file; repeat."),
-        minutes: float = typer.Option(10.0, help="Wall-clock minutes to train in this run."),
-        max_iters: Optional[int] = typer.Option(None, "--max-iters",
-                                                help="Stop at this many iterations in total."),
-        device: DeviceName = typer.Option(DeviceName.cpu, help="Where the networks train."),
-        workers: int = typer.Option(0, help="Rollout worker processes (0: collect in process)."),
-        resume: bool = typer.Option(False, "--resume", help="Continue from --out if it exists."),
-        config: ConfigName = typer.Option(ConfigName.cpu, help="Network sizes and schedule (tiny: smoke tests only)."),
-        action: ActionModeName = typer.Option(ActionModeName.absolute,
-                                              help="PD targets absolute (paper), residual to "
-                                                   "the reference pose, or residual to the "
-                                                   "reference plus the inverse-dynamics "
-                                                   "feed-forward (feedforward)."),
-        checkpoint_minutes: float = typer.Option(3.0, help="Checkpoint every this many minutes."),
-        eval_every: int = typer.Option(10, help="Full-clip evaluation every N iterations (0: "
-                                                "only at the end)."),
-        keep_buffer: bool = typer.Option(True, "--keep-buffer/--no-buffer",
-                                         help="Save the replay buffer beside the checkpoint."),
-        export: Optional[Path] = typer.Option(None, help="Also write a small copy without "
-                                                         "optimiser states, and its manifest "
-                                                         "(.json) beside it."),
-        export_best: bool = typer.Option(True, "--export-best/--export-last",
-                                         help="Export the best-evaluated checkpoint "
-                                              "(<stem>.best.pt) or the last one."),
-        method: MethodName = typer.Option(MethodName.controlvae,
-                                          help="controlvae: model-based (world model); distill: "
-                                               "behaviour cloning of the sampling tracker with "
-                                               "DAgger relabelling; ppo: model-free PPO on "
-                                               "the simulation (--workers rollout "
-                                               "processes)."),
-        seed: int = typer.Option(0),
-        threads: int = typer.Option(0, help="torch threads for training (0: torch's default)."),
+    @app.command()
+    def track(
+        clip: str = typer.Argument(..., help="Clip file (.npz, .bvh) or synthetic:NAME "
+                                             "(standing, weight_shift, stepping_in_place, squat)."),
+        tracker: str = typer.Option("auto", help="Tracker: auto (sampling), sampling, pd, "
+                                                 "controlvae."),
+        scene: Optional[str] = typer.Option(None, help="Scene file (JSON/YAML) or a type name."),
+        out: Path = typer.Option(Path("track_out"), help="Output folder."),
+        samples: Optional[int] = typer.Option(None, help="Sampling tracker: samples per CEM "
+                                                         "iteration (twice that in hard windows)."),
+        horizon: Optional[float] = typer.Option(None, help="Sampling tracker: horizon (s)."),
+        noise: Optional[float] = typer.Option(None, help="Sampling tracker: knot noise (rad)."),
+        iterations: Optional[int] = typer.Option(None, help="Sampling tracker: CEM iterations."),
+        seed: Optional[int] = typer.Option(None, help="Sampling tracker: random seed."),
+        video: bool = typer.Option(True, "--video/--no-video",
+                                   help="Write tracking.mp4 (reference left, simulation right)."),
+        video_size: int = typer.Option(384, min=16, max=2048,
+                                       help="Video: pixels per side of each half."),
+        policy: Optional[Path] = typer.Option(None, help="controlvae tracker: checkpoint "
+                                                         "(default: the shipped one)."),
+        as_json: bool = typer.Option(False, "--json", help="Print the metrics as JSON."),
     ) -> None:
-        """Train the ControlVAE-style tracker (policy + world model) on clips in scenes."""
-        import time
-
-        import torch
-        from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
-
+        """Track a clip in the simulation; write motion.npz, motion.bvh, tracking.mp4 (reference
+        left, simulation right) and metrics.json."""
+        from freemotion.tracking.metrics import clip_metrics
         from freemotion.physics.scene import Scene, SceneError
-        from freemotion.tracking.checkpoint import TrackingCheckpointError
-        from freemotion.tracking.config import ConfigError, get_config
-        from freemotion.tracking.data import Task, TrackingDataError, find_clips, load_clip
-        from freemotion.tracking.manifest import export_checkpoint
-        from freemotion.tracking.train import RunOptions, Trainer, TrainingError, train
+        from freemotion.tracking.registry import TrackerError, make_tracker, resolve_tracker
 
-        if threads:
-            torch.set_num_threads(threads)
+        ref = _load_clip(clip)
         try:
-            model_cfg, train_cfg = get_config(config.value, action.value)
-            scenes = [Scene.parse(s) for s in scene]
-            paths = find_clips(clips)
-            loaded = [(p, load_clip(p)) for p in paths]
-        except (ConfigError, SceneError, TrackingDataError) as e:
-            _fail(str(e))
-        console = Console(stderr=True)
-        min_frames = train_cfg.policy_rollout + 1
-        tasks = []
-        with console.status(f"preparing {len(loaded) * len(scenes)} clip × scene tasks"):
-            for p, c in loaded:
-                for sc in scenes:
-                    tasks.append(Task.build(c, sc, min_frames=min_frames,
-                                            name=f"{p.stem}@{sc.type}"))
+            sc = Scene.parse(scene)
+        except SceneError as e:
+            raise typer.BadParameter(str(e)) from None
+        opts = {k: v for k, v in dict(samples=samples, horizon=horizon, noise=noise,
+                                      iterations=iterations, seed=seed).items() if v is not None}
         try:
-            # PPO keeps its own rollout workers; the trainer then evaluates in this process.
-            trainer = Trainer(tasks, model_cfg, train_cfg, device=device.value,
-                              workers=0 if method == MethodName.ppo else workers,
-                              seed=seed, config_name=config.value)
-            if resume and out.exists():
-                trainer.load(out, buffer=keep_buffer)
-                console.print(f"resumed {out} at iteration {trainer.counters.iteration} "
-                              f"({trainer.counters.env_steps} transitions, "
-                              f"{len(trainer.buffer)} in the buffer)")
-        except (TrainingError, TrackingCheckpointError) as e:
-            _fail(str(e))
-        t0 = time.perf_counter()
-        with Progress(TextColumn("[bold]train[/bold] it {task.fields[it]}"), BarColumn(),
-                      TextColumn("{task.fields[stats]}"), TimeElapsedColumn(),
-                      console=console, transient=False) as bar:
-            job = bar.add_task("train", total=minutes * 60.0, it=trainer.counters.iteration,
-                               stats="collecting…")
+            name = resolve_tracker(tracker)
+            if name == "controlvae":
+                opts = {"policy": policy} if policy is not None else {}
+            elif name != "sampling":
+                opts = {}
+            trk = make_tracker(name, **opts)
+        except TrackerError as e:
+            raise typer.BadParameter(str(e)) from None
+        from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
+        from rich.progress import TimeElapsedColumn, TimeRemainingColumn
 
-            def on_iteration(log, row) -> None:
-                ev = row.get("eval_success", float("nan"))
-                stats = (f"world {log.world_loss:.3f} policy {log.track_loss:.3f} "
-                         f"kl {log.kl:.1f} ep-success {log.episode_success:.0%}"
-                         + (f" eval {ev:.0%}" if ev == ev else ""))
-                bar.update(job, completed=min(time.perf_counter() - t0, minutes * 60.0),
-                           it=log.iteration, stats=stats)
+        columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
+                   TimeElapsedColumn(), TimeRemainingColumn())
+        with Progress(*columns, console=err, transient=True) as prog:
+            task = prog.add_task(f"tracking {ref.duration:.1f} s ({tracker})", total=None)
+            res = trk.track(ref, sc, progress=lambda done, total: prog.update(
+                task, completed=done, total=total))
+        out.mkdir(parents=True, exist_ok=True)
+        res.clip.save(out / "motion.npz")
+        notes = []
+        if not _write_bvh(res.clip, out / "motion.bvh"):
+            notes.append("motion.bvh not written: the BVH exporter (freemotion.motion) is not "
+                         "available")
+        video_path = None
+        if video:
+            from freemotion.physics.video import export_side_by_side
 
-            step = on_save = None
-            ppo = None
-            if method == MethodName.distill:
-                from freemotion.tracking.distill import Distiller
-
-                distiller = Distiller(trainer)
-                if resume and out.exists():
-                    try:
-                        n = distiller.load(out)
-                    except TrackingCheckpointError as e:
-                        _fail(str(e))
-                    console.print(f"resumed {n} expert-labelled states")
-                step, on_save = distiller.iteration, distiller.save
-            elif method == MethodName.ppo:
-                from freemotion.tracking.ppo import PPO, PPO_CONFIGS
-
-                ppo = PPO(trainer, PPO_CONFIGS[config.value], workers=workers)
-                if resume and out.exists():
-                    try:
-                        if ppo.load(out):
-                            console.print("resumed the PPO value network and action std")
-                    except TrackingCheckpointError as e:
-                        _fail(str(e))
-                step, on_save = ppo.iteration, ppo.save
-            try:
-                ev = train(trainer, out, RunOptions(minutes=minutes, max_iters=max_iters,
-                                                    checkpoint_minutes=checkpoint_minutes,
-                                                    eval_every=eval_every,
-                                                    keep_buffer=keep_buffer),
-                           on_iteration=on_iteration, step=step, on_save=on_save)
-            finally:
-                if ppo is not None:
-                    ppo.close()
-        summary = {"checkpoint": str(out), "iteration": trainer.counters.iteration,
-                   "env_steps": trainer.counters.env_steps,
-                   "train_wall_s": round(trainer.counters.train_wall_s, 1),
-                   "eval_success": ev.get("eval_success"), "eval_mpjpe_mm": ev.get("eval_mpjpe_mm")}
-        if export is not None:
-            from freemotion.tracking.train import best_path
-
-            src = best_path(out) if export_best and best_path(out).is_file() else out
-            export_checkpoint(src, export, command=sys.argv, clips=loaded, scenes=scenes)
-            summary["exported_from"] = str(src)
-            summary["export"] = str(export)
-        typer.echo(json.dumps(summary))
-
-    @bench_app.command("controlvae")
-    def bench_cmd(
-        policy: Optional[Path] = typer.Option(None, help="Checkpoint (default: the shipped one)."),
-        cmu: Optional[Path] = typer.Option(None, help="Folder of CMU BVH clips (default: "
-                                                      "mocap/cmu in the shared folder)."),
-        terrain: bool = typer.Option(True, "--terrain/--flat-only",
-                                     help="Also run every clip on rough terrain and stones."),
-        max_clips: Optional[int] = typer.Option(None, help="Use at most this many CMU clips."),
-        tracker: str = typer.Option("controlvae", help="Tracker to measure on the same runs: "
-                                                       "controlvae, sampling or pd (side by "
-                                                       "side)."),
-        as_json: bool = typer.Option(False, "--json", help="Print one JSON object."),
-    ) -> None:
-        """Success rate, MPJPE and speed of the controlvae tracker (or ``--tracker``) on CMU
-        and interpolated clips, with and without terrain."""
-        from freemotion.physics.tracker import TrackerError
-        from freemotion.tracking.bench import bench_tracking
-        from freemotion.tracking.checkpoint import TrackingCheckpointError
-
-        try:
-            res = bench_tracking(tracker, policy=policy, cmu_dir=cmu, terrain=terrain,
-                                 max_clips=max_clips)
-        except (TrackingCheckpointError, TrackerError) as e:
-            _fail(str(e))
+            n = ref.num_frames
+            with Progress(*columns, console=err, transient=True) as prog:
+                task = prog.add_task("rendering tracking.mp4", total=n)
+                video_path = export_side_by_side(ref, res.clip, out / "tracking.mp4",
+                                                 parts=sc.parts(), width=video_size,
+                                                 height=video_size,
+                                                 on_frame=lambda: prog.advance(task))
+        metrics = clip_metrics(ref, res.clip)
+        metrics.update(success=bool(res.success and metrics["success"]), tracker=tracker,
+                       reason=res.reason, wall_s=res.wall_s, motion_s=res.motion_s,
+                       wall_s_per_motion_s=res.wall_s_per_motion_s, scene=sc.to_dict(),
+                       video=video_path.name if video_path else None, notes=notes)
+        (out / "metrics.json").write_text(json.dumps(metrics, indent=2))
         if as_json:
-            typer.echo(json.dumps(res))
+            typer.echo(json.dumps(metrics))
         else:
-            for k, v in res.items():
-                if k != "runs":
-                    typer.echo(f"{k}: {v}")
+            for n in notes:
+                err.print(f"[yellow]note:[/] {n}")
+            err.print(f"success={metrics['success']}  MPJPE {metrics['mpjpe_mm']:.1f} mm  "
+                      f"(local {metrics['mpjpe_local_mm']:.1f} mm)  "
+                      f"{res.wall_s_per_motion_s:.1f} wall s / motion s  → {out}")
 
-    @bench_app.command("distill-labels")
-    def labels_cmd(
-        clip: Optional[Path] = typer.Option(None, help="Clip (.bvh, .npz) whose expert run is "
-                                                       "probed (default: CMU 02_02 in the "
-                                                       "shared folder)."),
-        seeds: int = typer.Option(6, help="Re-plans per probed state."),
-        every: int = typer.Option(5, help="Probe every N control windows."),
-        data: Optional[Path] = typer.Option(None, help="A <ckpt>.distill.npz: also measure how "
-                                                       "much of its labels an MLP predicts "
-                                                       "from the student's inputs."),
-        as_json: bool = typer.Option(False, "--json", help="Print one JSON object."),
+    @bench_app.command("sim")
+    def bench_sim_cmd(seconds: float = typer.Option(5.0, help="Simulated seconds per case."),
+                      as_json: bool = typer.Option(False, "--json")) -> None:
+        """Simulated seconds per wall second (single thread), flat and height field."""
+        from freemotion.tracking.bench import bench_sim
+
+        with err.status("simulating …"):
+            out = bench_sim(seconds)
+        typer.echo(json.dumps(out, indent=None if as_json else 2))
+
+    @bench_app.command("tracking")
+    def bench_tracking_cmd(
+        tracker: str = typer.Option("sampling"),
+        clips: Optional[str] = typer.Option(None, help="Comma-separated clip names (CMU names "
+                                                       "like 02_02, synthetic names)."),
+        max_seconds: Optional[float] = typer.Option(None, help="Cut every clip to this length."),
+        options: str = typer.Option("{}", help="Tracker options as a JSON object, e.g. "
+                                               '\'{"samples": 32, "iterations": 2}\'.'),
+        as_json: bool = typer.Option(False, "--json"),
     ) -> None:
-        """Label noise of the sampling tracker as a distillation expert (see
-        freemotion.tracking.label_study)."""
-        from freemotion.paths import cmu_dir
-        from freemotion.tracking.checkpoint import TrackingCheckpointError
-        from freemotion.tracking.data import TrackingDataError, load_clip
-        from freemotion.tracking.label_study import label_predictability, label_spread
+        """Track reference clips: success rate, MPJPE, wall seconds per motion second."""
+        from rich.progress import Progress
 
-        path = clip if clip is not None else cmu_dir() / "02_02.bvh"
+        from freemotion.tracking.bench import bench_tracking
+
+        from freemotion.tracking.registry import TrackerError
+
+        names = [c.strip() for c in clips.split(",")] if clips else None
         try:
-            res = {"spread": label_spread(load_clip(path), seeds=seeds, every=every)}
-            if data is not None:
-                res["predictability"] = label_predictability(data)
-        except (TrackingDataError, TrackingCheckpointError) as e:
-            _fail(str(e))
-        typer.echo(json.dumps(res) if as_json else "\n".join(f"{k}: {v}" for k, v in res.items()))
+            opts = json.loads(options)
+        except json.JSONDecodeError as e:
+            raise typer.BadParameter(f"--options is not JSON: {e}") from None
+        if not isinstance(opts, dict):
+            raise typer.BadParameter("--options must be a JSON object of tracker options")
+        with Progress(console=err, transient=True) as prog:
+            task = prog.add_task("tracking", total=None)
+            try:
+                out = bench_tracking(tracker, names, max_seconds,
+                                     progress=lambda n: prog.update(task, description=n), **opts)
+            except (TrackerError, TypeError, ValueError) as e:
+                raise typer.BadParameter(str(e)) from None
+        typer.echo(json.dumps(out, indent=None if as_json else 2))

@@ -8,7 +8,7 @@ from freemotion.body.kinematics import KinematicModel
 from freemotion.body.pose import Pose
 from freemotion.physics.character import rest_overlap_pairs, substeps
 from freemotion.physics.sim import BodyState, Simulation, SimulationDiverged
-from freemotion.physics.synthetic import stepping_in_place
+from freemotion.tracking.synthetic import stepping_in_place
 
 
 def test_stands_five_seconds_under_pd():

@@ -23,9 +23,10 @@ from scipy.spatial.transform import Rotation, Slerp
 from freemotion.body.frames import quat_wxyz_to_xyzw, quat_xyzw_to_wxyz
 from freemotion.body.kinematics import lowest_geom_point
 from freemotion.motion.clip import Clip
-from freemotion.physics.metrics import FAIL_DISTANCE
 from freemotion.physics.scene import Scene
 from freemotion.physics.sim import Simulation, SimulationDiverged, clip_qvel, divergence_reason
+from freemotion.tracking.base import Progress, TrackResult
+from freemotion.tracking.metrics import FAIL_DISTANCE
 
 #: Lift the first frame by at least this much above the ground when it penetrates (m).
 START_CLEARANCE = 0.002
@@ -112,7 +113,6 @@ class Reference:
 
 Policy = Callable[[Simulation, int], np.ndarray]
 #: ``progress(windows_done, windows_total)``, called after every control window.
-Progress = Callable[[int, int], None]
 #: ``rewind(sim, window, error) -> window to go back to, or None``: asked after every window with
 #: the mean body error (m) at its end; the simulation is then restored to that window's start.
 Rewind = Callable[[Simulation, int, float], "int | None"]
@@ -120,17 +120,15 @@ Rewind = Callable[[Simulation, int, float], "int | None"]
 
 def run_tracking(ref: Reference, policy: Policy, *, stop_on_failure: bool = True,
                  name: str = "", info: dict | None = None, progress: Progress | None = None,
-                 rewind: Rewind | None = None):
+                 rewind: Rewind | None = None) -> TrackResult:
     """Run ``policy(sim, window) -> (23, 3) targets`` (held for the window) or ``(n_sub, 23, 3)``
     (one per simulation step) over the reference; return a
-    :class:`~freemotion.physics.tracker.TrackResult`. ``progress`` is told after each window.
+    :class:`~freemotion.tracking.base.TrackResult`. ``progress`` is told after each window.
 
     With ``rewind`` (SAMCON-style backtracking), a window it answers with an earlier window ``b``
     is undone: the integration state (physics, controls, solver warm start) saved at the start of window ``b`` is restored and tracking
     goes on from there (what was recorded after it is overwritten); ``info["rewinds"]`` counts
     them."""
-    from freemotion.physics.tracker import TrackResult
-
     sim = ref.sim
     m, d = sim.model, sim.data
     mujoco.mj_resetData(m, d)

@@ -1,6 +1,6 @@
 """The networks: learnable prior, posterior encoder, mixture-of-experts decoder, world model.
 
-Shapes (B a batch; ``O`` = :data:`~freemotion.tracking.features.OBS_DIM` = 387,
+Shapes (B a batch; ``O`` = :data:`~freemotion.tracking.learned.features.OBS_DIM` = 387,
 ``H`` = 121 height-map values, ``Z`` the latent size, ``A`` = 69 PD targets):
 
 * :class:`Prior` p(z | s_t): obs (B, O) → mean (B, Z). ELU layers with the input re-concatenated
@@ -24,8 +24,8 @@ from __future__ import annotations
 import torch
 from torch import nn
 
-from freemotion.tracking.config import ModelConfig
-from freemotion.tracking.features import HM_DIM, N_BODIES, OBS_DIM, TARGET_EXTRA
+from freemotion.tracking.learned.config import ModelConfig
+from freemotion.tracking.learned.features import HM_DIM, N_BODIES, OBS_DIM, TARGET_EXTRA
 
 ACTION_DIM = 69
 

@@ -2,7 +2,7 @@ import numpy as np
 import torch
 
 from freemotion.physics.sim import Simulation
-from freemotion.tracking.features import (HM_DIM, OBS_DIM, delta_local, flat_obs, integrate,
+from freemotion.tracking.learned.features import (HM_DIM, OBS_DIM, delta_local, flat_obs, integrate,
                                           observe, pack_state, quat_exp, quat_mul, quat_to_mat,
                                           state_height_maps)
 
@@ -69,7 +69,7 @@ def test_height_map_of_flat_ground_is_minus_pelvis_height():
 
 
 def test_action_bases_of_the_three_modes(tasks):
-    from freemotion.tracking.data import Task
+    from freemotion.tracking.learned.data import Task
 
     t = tasks[0]
     assert np.all(t.action_base("absolute") == 0.0)

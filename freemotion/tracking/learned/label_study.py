@@ -1,6 +1,6 @@
 """How much of the sampling tracker's action is a function of the state a student sees?
 
-Distillation (:mod:`freemotion.tracking.distill`) regresses the student's PD targets on the
+Distillation (:mod:`freemotion.tracking.learned.distill`) regresses the student's PD targets on the
 expert's. Two measurements bound what it can learn:
 
 * :func:`label_spread` — along the expert's own run of a clip, at every ``every``-th control
@@ -23,11 +23,11 @@ import numpy as np
 import torch
 
 from freemotion.motion.clip import Clip
-from freemotion.physics.reference import Reference
-from freemotion.physics.sampling_tracker import SamplingConfig, _Planner
+from freemotion.tracking.reference import Reference
+from freemotion.tracking.sampling import SamplingConfig, _Planner
 from freemotion.physics.scene import Scene
-from freemotion.tracking.checkpoint import TrackingCheckpointError
-from freemotion.tracking.data import Task
+from freemotion.tracking.learned.checkpoint import TrackingCheckpointError
+from freemotion.tracking.learned.data import Task
 
 
 def label_spread(clip: Clip, scene: Scene | None = None, *, seeds: int = 6, every: int = 5,
@@ -78,7 +78,7 @@ def label_spread(clip: Clip, scene: Scene | None = None, *, seeds: int = 6, ever
 
 def label_predictability(data: str | Path, *, steps: int = 3000, seed: int = 0) -> dict:
     """See the module docstring. L1 values are means over the 69 hinges (rad)."""
-    from freemotion.tracking.collect import policy_inputs
+    from freemotion.tracking.learned.collect import policy_inputs
 
     path = Path(data)
     try:

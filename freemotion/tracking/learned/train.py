@@ -34,18 +34,18 @@ import numpy as np
 import torch
 
 from freemotion.physics.character import CONTROL_HZ
-from freemotion.tracking.buffer import ReplayBuffer
-from freemotion.tracking.checkpoint import (CHECKPOINT_FORMAT, TrackingCheckpointError,
+from freemotion.tracking.learned.buffer import ReplayBuffer
+from freemotion.tracking.learned.checkpoint import (CHECKPOINT_FORMAT, TrackingCheckpointError,
                                             load_buffer, load_checkpoint, load_state,
                                             save_buffer, save_checkpoint)
-from freemotion.tracking.collect import (Collector, Episode, EpisodeResult, decode_action,
+from freemotion.tracking.learned.collect import (Collector, Episode, EpisodeResult, decode_action,
                                          policy_inputs)
-from freemotion.tracking.config import (LossWeights, ModelConfig, TrainConfig,
+from freemotion.tracking.learned.config import (LossWeights, ModelConfig, TrainConfig,
                                         model_config_from_dict, train_config_from_dict)
-from freemotion.tracking.data import Task, clip_hash
-from freemotion.tracking.features import (delta_local, flat_obs, heading, height_maps,
+from freemotion.tracking.learned.data import Task, clip_hash
+from freemotion.tracking.learned.features import (delta_local, flat_obs, heading, height_maps,
                                           integrate, observe)
-from freemotion.tracking.networks import Policy, WorldModel, kl_divergence
+from freemotion.tracking.learned.networks import Policy, WorldModel, kl_divergence
 
 DT = 1.0 / CONTROL_HZ
 #: Per-frame error given to frames never visited (m): they are sampled first.
@@ -480,7 +480,7 @@ class RunLogger:
             a.set_xlabel("simulated transitions")
             a.legend(fontsize=7)
         fig.tight_layout()
-        from freemotion.tracking.checkpoint import atomic_write
+        from freemotion.tracking.learned.checkpoint import atomic_write
 
         atomic_write(self.png, lambda p: fig.savefig(p, dpi=90, format="png"))
         plt.close(fig)

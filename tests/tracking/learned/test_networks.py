@@ -1,8 +1,8 @@
 import numpy as np
 import torch
 
-from freemotion.tracking.features import HM_DIM, OBS_DIM, TARGET_EXTRA
-from freemotion.tracking.networks import (ACTION_DIM, MoEDecoder, Policy, Posterior, Prior,
+from freemotion.tracking.learned.features import HM_DIM, OBS_DIM, TARGET_EXTRA
+from freemotion.tracking.learned.networks import (ACTION_DIM, MoEDecoder, Policy, Posterior, Prior,
                                           WorldModel, kl_divergence)
 
 
@@ -47,8 +47,8 @@ def test_decoder_blends_experts_by_the_gate(tiny_model):
 
 
 def test_world_model_loss_falls_on_a_tiny_dataset(tiny_model, tiny_train, tasks):
-    from freemotion.tracking.collect import Episode, run_episodes
-    from freemotion.tracking.train import Trainer
+    from freemotion.tracking.learned.collect import Episode, run_episodes
+    from freemotion.tracking.learned.train import Trainer
 
     tr = Trainer(tasks[:1], tiny_model, tiny_train, seed=1)
     res = run_episodes(tr.policy, tr.tasks, [Episode(0, s, 8) for s in (0, 4, 8)], noise=0.05)
@@ -64,8 +64,8 @@ def test_world_model_loss_falls_on_a_tiny_dataset(tiny_model, tiny_train, tasks)
 
 
 def test_policy_step_changes_only_the_policy(tiny_model, tiny_train, tasks):
-    from freemotion.tracking.collect import Episode, run_episodes
-    from freemotion.tracking.train import Trainer
+    from freemotion.tracking.learned.collect import Episode, run_episodes
+    from freemotion.tracking.learned.train import Trainer
 
     tr = Trainer(tasks, tiny_model, tiny_train, seed=2)
     for r in run_episodes(tr.policy, tr.tasks, [Episode(0, 0, 6), Episode(1, 2, 6)]):

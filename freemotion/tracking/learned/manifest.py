@@ -15,8 +15,8 @@ from pathlib import Path
 
 import torch
 
-from freemotion.tracking.checkpoint import atomic_write, load_checkpoint, save_checkpoint
-from freemotion.tracking.data import clip_hash
+from freemotion.tracking.learned.checkpoint import atomic_write, load_checkpoint, save_checkpoint
+from freemotion.tracking.learned.data import clip_hash
 
 
 def file_sha256(path: str | Path) -> str:

@@ -3,7 +3,7 @@
 At every control window it observes the simulated state and the height map, takes the reference
 state of the next control frame (the clip at 20 Hz), runs the posterior encoder (its mean, no
 sampling; the prior is not used) and the decoder, and sends the PD targets to the simulation
-(the physics package's :func:`~freemotion.physics.reference.run_tracking` loop, so failures,
+(the physics package's :func:`~freemotion.tracking.reference.run_tracking` loop, so failures,
 recording and timing are the same as for every tracker). Networks run on the CPU under
 ``torch.no_grad`` with one thread.
 """
@@ -17,13 +17,14 @@ import torch
 
 from freemotion.motion.clip import Clip
 from freemotion.physics.scene import Scene
-from freemotion.physics.tracker import TrackResult
-from freemotion.tracking.checkpoint import TrackingCheckpointError, load_checkpoint, load_state
-from freemotion.tracking.collect import act
-from freemotion.tracking.config import model_config_from_dict
-from freemotion.tracking.data import Task
-from freemotion.tracking.features import pack_state, state_height_maps
-from freemotion.tracking.networks import Policy
+from freemotion.tracking.reference import Reference, run_tracking
+from freemotion.tracking.base import Progress, TrackResult
+from freemotion.tracking.learned.checkpoint import TrackingCheckpointError, load_checkpoint, load_state
+from freemotion.tracking.learned.collect import act
+from freemotion.tracking.learned.config import model_config_from_dict
+from freemotion.tracking.learned.data import Task
+from freemotion.tracking.learned.features import pack_state, state_height_maps
+from freemotion.tracking.learned.networks import Policy
 
 #: The checkpoint shipped with the package.
 DEFAULT_CHECKPOINT = Path(__file__).parent / "checkpoints" / "default.pt"
@@ -41,7 +42,7 @@ def load_policy(path: str | Path | None = None) -> tuple[Policy, dict]:
         cfg = model_config_from_dict(ck["model_config"])
     except TypeError as e:
         raise TrackingCheckpointError(f"{p}: bad model_config ({e}); expected the fields of "
-                                      "freemotion.tracking.config.ModelConfig") from None
+                                      "freemotion.tracking.learned.config.ModelConfig") from None
     policy = Policy(cfg)
     load_state(policy, ck["policy"], "policy", p)
     policy.eval()
@@ -63,9 +64,9 @@ class ControlVAETracker:
         self.stop_on_failure = stop_on_failure
         self.threads = threads
 
-    def track(self, clip: Clip, scene: Scene | None = None) -> TrackResult:
-        from freemotion.physics.reference import Reference, run_tracking
-
+    def track(self, clip: Clip, scene: Scene | None = None, *,
+              progress: Progress | None = None) -> TrackResult:
+        """Track ``clip`` in ``scene`` (default flat ground) with the policy."""
         scene = scene if scene is not None else Scene.flat()
         ref = Reference(clip, scene)
         task = Task.build(clip, scene, sim=ref.sim)
@@ -84,7 +85,7 @@ class ControlVAETracker:
         torch.set_num_threads(self.threads)
         try:
             result = run_tracking(ref, policy, stop_on_failure=self.stop_on_failure,
-                                  name=self.name,
+                                  name=self.name, progress=progress,
                                   info={"checkpoint": str(self.path),
                                         "config": self.config_name,
                                         "action_mode": self.policy.cfg.action_mode,
@@ -93,13 +94,3 @@ class ControlVAETracker:
         finally:
             torch.set_num_threads(old)
         return result
-
-
-def register() -> None:
-    """Register ``controlvae`` with the physics tracker registry (done on import)."""
-    from freemotion.physics.tracker import register_tracker
-
-    register_tracker("controlvae", "freemotion.tracking.tracker:ControlVAETracker")
-
-
-register()

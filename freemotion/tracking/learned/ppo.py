@@ -10,7 +10,7 @@ One iteration (:meth:`PPO.iteration`):
 
 1. every worker advances its ``envs`` persistent episodes by ``horizon`` control steps (20 Hz)
    with actions ``mean + std·ε`` (``mean``: the posterior mean through the decoder, plus the
-   task's :meth:`~freemotion.tracking.data.Task.action_base`; ``std`` a learnt per-hinge
+   task's :meth:`~freemotion.tracking.learned.data.Task.action_base`; ``std`` a learnt per-hinge
    vector); an episode ends at the clip's last frame (truncated: bootstrapped) or at a failure
    (terminal: the 0.5 m mean body error of the benchmark, a fall out of the scene, a divergence)
    and restarts at a frame drawn where the policy is weakest (:meth:`Trainer.plan_episodes`);
@@ -41,14 +41,14 @@ import numpy as np
 import torch
 from torch import nn
 
-from freemotion.physics.sampling_tracker import noise_scale
+from freemotion.tracking.sampling import noise_scale
 from freemotion.physics.sim import SimulationDiverged
-from freemotion.tracking.checkpoint import TrackingCheckpointError
-from freemotion.tracking.collect import (ACT_HI, ACT_LO, Collector, EpisodeResult,
+from freemotion.tracking.learned.checkpoint import TrackingCheckpointError
+from freemotion.tracking.learned.collect import (ACT_HI, ACT_LO, Collector, EpisodeResult,
                                          policy_inputs, start_episode)
-from freemotion.tracking.features import HM_DIM, OBS_DIM, TARGET_EXTRA, pack_state, state_height_maps
-from freemotion.tracking.networks import Policy, kl_divergence, mlp
-from freemotion.tracking.train import IterationLog, Trainer
+from freemotion.tracking.learned.features import HM_DIM, OBS_DIM, TARGET_EXTRA, pack_state, state_height_maps
+from freemotion.tracking.learned.networks import Policy, kl_divergence, mlp
+from freemotion.tracking.learned.train import IterationLog, Trainer
 
 
 @dataclass(frozen=True)

@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 import torch
 
-from freemotion.tracking.checkpoint import TrackingCheckpointError, load_checkpoint
-from freemotion.tracking.train import RunOptions, Trainer, train
+from freemotion.tracking.learned.checkpoint import TrackingCheckpointError, load_checkpoint
+from freemotion.tracking.learned.train import RunOptions, Trainer, train
 
 
 @pytest.fixture(scope="module")
@@ -33,7 +33,8 @@ def test_tiny_run_writes_checkpoint_logs_and_plot(trained):
 
 def test_checkpoint_tracks_a_short_clip_end_to_end(trained, short_clip):
     from freemotion.physics.scene import Scene
-    from freemotion.physics.tracker import TrackResult, make_tracker
+    from freemotion.tracking.base import TrackResult
+    from freemotion.tracking.registry import make_tracker
 
     out, _, _ = trained
     trk = make_tracker("controlvae", policy=out)
@@ -71,7 +72,7 @@ def test_resume_with_another_model_config_is_refused(trained, tiny_train, tasks)
 
 
 def test_corrupted_checkpoints_give_clear_errors(trained, tmp_path):
-    from freemotion.tracking.tracker import ControlVAETracker
+    from freemotion.tracking.learned.policy_tracker import ControlVAETracker
 
     out, _, _ = trained
     garbage = tmp_path / "garbage.pt"
@@ -97,7 +98,7 @@ def test_corrupted_checkpoints_give_clear_errors(trained, tmp_path):
 
 
 def test_cuda_request_without_cuda_is_a_clear_error(tiny_model, tiny_train, tasks):
-    from freemotion.tracking.train import TrainingError
+    from freemotion.tracking.learned.train import TrainingError
 
     if torch.cuda.is_available():
         pytest.skip("CUDA is available here")
@@ -118,8 +119,8 @@ def test_start_frames_favour_weak_frames(tiny_model, tiny_train, tasks):
 def test_distillation_learns_from_expert_labels_and_saves_a_tracker(tmp_path, tiny_model,
                                                                     tiny_train, tasks, short_clip):
     from freemotion.physics.scene import Scene
-    from freemotion.tracking.distill import DistillConfig, Distiller
-    from freemotion.tracking.tracker import ControlVAETracker
+    from freemotion.tracking.learned.distill import DistillConfig, Distiller
+    from freemotion.tracking.learned.policy_tracker import ControlVAETracker
 
     tr = Trainer(tasks[:1], tiny_model, tiny_train, seed=4)
     cfg = DistillConfig(episodes_per_iter=1, episode_len=4, samples=6, horizon=0.2, updates=3,

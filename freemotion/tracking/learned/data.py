@@ -18,7 +18,7 @@ import numpy as np
 from freemotion.motion.clip import Clip
 from freemotion.physics.character import CONTROL_HZ
 from freemotion.physics.scene import Scene
-from freemotion.tracking.features import pack_state, state_height_maps
+from freemotion.tracking.learned.features import pack_state, state_height_maps
 
 CLIP_SUFFIXES = (".npz", ".bvh")
 
@@ -132,8 +132,8 @@ class Task:
 def window_feedforward(sim, clip: Clip, scene: Scene) -> np.ndarray:
     """(T, 69) float32 feed-forward offsets (rad) of the window ending at each frame of the
     control-rate ``clip``: the mean of the offsets at its two ends, as the sampling tracker
-    takes them at the window's middle (:func:`freemotion.physics.feedforward.feedforward_offsets`)."""
-    from freemotion.physics.feedforward import feedforward_offsets
+    takes them at the window's middle (:func:`freemotion.tracking.feedforward.feedforward_offsets`)."""
+    from freemotion.tracking.feedforward import feedforward_offsets
 
     off = feedforward_offsets(sim, clip, scene).reshape(clip.num_frames, -1)
     prev = np.concatenate([off[:1], off[:-1]])

@@ -5,7 +5,7 @@ At every control window (20 Hz) the tracker
 1. builds a nominal plan over ``horizon`` seconds (``jump_horizon`` within ``jump_horizon`` of a
    flight phase of at least ``jump_flight`` s, so that a take-off is planned through its landing
    and the landing through its recovery): the reference hinge angles at each window's end
-   plus the feed-forward offsets of :mod:`freemotion.physics.feedforward` (inverse dynamics of
+   plus the feed-forward offsets of :mod:`freemotion.tracking.feedforward` (inverse dynamics of
    the reference turned into PD target offsets) plus a residual, warm-started from the previous
    window's best residual shifted by one window;
 2. samples plans: the nominal one, the plain reference + feed-forward (residual 0) and the
@@ -41,12 +41,11 @@ from mujoco import rollout as mj_rollout
 
 from freemotion.body.skeleton import SKELETON
 from freemotion.motion.clip import Clip
-from freemotion.physics.feedforward import (feedforward_at_steps, flight_steps,
-                                            long_phases)
-from freemotion.physics.reference import Progress, Reference, run_tracking
 from freemotion.physics.scene import Scene
 from freemotion.physics.sim import Simulation
-from freemotion.physics.tracker import TrackResult
+from freemotion.tracking.base import Progress, TrackerError, TrackResult
+from freemotion.tracking.feedforward import feedforward_at_steps, flight_steps, long_phases
+from freemotion.tracking.reference import Reference, run_tracking
 
 
 #: Knot-noise scale per joint (times ``SamplingConfig.noise``): the legs and the lower trunk carry
@@ -104,7 +103,8 @@ class SamplingConfig:
     elites: int = 8  # CEM: best plans (at most samples) whose knots give the next mean and std
     boost_iterations: int = 1  # extra CEM iterations in windows that start off the reference …
     boost_error: float = 0.08  # … by more than this mean body error (m), or ahead of a flight
-    boost_samples: int = 64  # samples per iteration in those windows (0: ``samples``)
+    boost_samples: int | None = None  # samples per iteration in those windows (None:
+    #                                    twice ``samples``; 0: ``samples``)
     boost_flight: float = 0.0  # s: only flight phases at least this long trigger a boost
     feedforward: float = 1.0  # scale of the inverse-dynamics target offsets (0: off, 1: full)
     per_step: bool = False  # PD targets follow the reference at every simulation step (else held
@@ -121,6 +121,13 @@ class SamplingConfig:
     threads: int = 0  # 0: all CPU cores
     seed: int = 0
     weights: CostWeights = field(default_factory=CostWeights)
+
+    @property
+    def boost_count(self) -> int:
+        """Samples per iteration in boosted windows (``boost_samples`` resolved)."""
+        if self.boost_samples is None:
+            return 2 * self.samples
+        return self.boost_samples or self.samples
 
 
 class SamplingTracker:
@@ -140,10 +147,10 @@ class SamplingTracker:
                 or cfg.jump_flight < 0
                 or cfg.rewinds < 0 or cfg.rewind_s <= 0 or cfg.rewind_levels < 0
                 or cfg.iterations < 1 or cfg.elites < 1 or cfg.boost_iterations < 0
-                or (cfg.boost_samples != 0 and cfg.boost_samples < 3)):
-            raise ValueError(f"bad sampling config {cfg}: need samples >= 3, knots >= 1, "
+                or cfg.boost_count < 3):
+            raise TrackerError(f"bad sampling config {cfg}: need samples >= 3, knots >= 1, "
                              "horizon > 0, noise >= 0, iterations >= 1, elites >= 1, "
-                             "boost_iterations >= 0, boost_samples 0 or >= 3, rewinds >= 0, "
+                             "boost_iterations >= 0, boost_samples None, 0 or >= 3, rewinds >= 0, "
                              "rewind_s > 0, rewind_levels >= 0")
         self.config = cfg
         self.stop_on_failure = stop_on_failure
@@ -199,7 +206,7 @@ class _Planner:
         self.offsets = (cfg.feedforward * feedforward_at_steps(ref) if cfg.feedforward
                         else None)
         self.flight = (long_phases(flight, cfg.boost_flight, ref.dt)
-                       if cfg.boost_iterations > 0 or cfg.boost_samples > 0 else None)
+                       if cfg.boost_iterations > 0 or cfg.boost_count > cfg.samples else None)
         if cfg.per_step:
             n = len(ref.angles)
             ahead = np.minimum(np.arange(n) + int(round(cfg.lead / ref.dt)), n - 1)
@@ -271,8 +278,8 @@ class _Planner:
         best_cost, best_res = np.inf, nominal
         boost = self._boost(sim, window)
         n_it = cfg.iterations + (cfg.boost_iterations if boost else 0)
-        if boost and cfg.boost_samples:
-            K = cfg.boost_samples
+        if boost:
+            K = cfg.boost_count
         level = self.level.get(window, 0)
         K, n_it = K * 2 ** level, n_it + level
         for it in range(n_it):
@@ -304,7 +311,7 @@ class _Planner:
         """Whether this window gets more search (``SamplingConfig.boost_*``): the character is
         off the reference, or the reference leaves the ground within the horizon."""
         cfg, ref = self.cfg, self.ref
-        if cfg.boost_iterations <= 0 and cfg.boost_samples <= 0:
+        if cfg.boost_iterations <= 0 and cfg.boost_count <= cfg.samples:
             return False
         s = window * ref.n_sub
         err = float(np.linalg.norm(sim.data.xpos[sim.layout.body_ids] - ref.body_pos[s],

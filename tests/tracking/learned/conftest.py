@@ -6,7 +6,7 @@ from dataclasses import replace
 
 import pytest
 
-from freemotion.tracking.config import TINY_MODEL, TINY_TRAIN, ModelConfig
+from freemotion.tracking.learned.config import TINY_MODEL, TINY_TRAIN, ModelConfig
 
 
 @pytest.fixture(scope="session", autouse=True)
@@ -32,7 +32,7 @@ def tiny_train():
 
 @pytest.fixture(scope="session")
 def short_clip():
-    from freemotion.physics.synthetic import weight_shift
+    from freemotion.tracking.synthetic import weight_shift
 
     clip = weight_shift(seconds=1.0)
     clip.meta["name"] = "weight_shift_1s"
@@ -42,7 +42,7 @@ def short_clip():
 @pytest.fixture(scope="session")
 def tasks(short_clip):
     from freemotion.physics.scene import Scene
-    from freemotion.tracking.data import Task
+    from freemotion.tracking.learned.data import Task
 
     return [Task.build(short_clip, Scene.flat(), min_frames=6, name="ws@flat"),
             Task.build(short_clip, Scene("terrain"), min_frames=6, name="ws@terrain")]

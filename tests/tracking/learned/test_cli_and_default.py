@@ -37,9 +37,9 @@ def test_train_tracker_reports_bad_inputs(tmp_path):
 
 
 def test_default_checkpoint_loads_and_is_small():
-    from freemotion.tracking.tracker import DEFAULT_CHECKPOINT, ControlVAETracker
+    from freemotion.tracking.learned.policy_tracker import DEFAULT_CHECKPOINT, ControlVAETracker
 
-    assert DEFAULT_CHECKPOINT.is_file(), "the package ships freemotion/tracking/checkpoints/default.pt"
+    assert DEFAULT_CHECKPOINT.is_file(), "the package ships freemotion/tracking/learned/checkpoints/default.pt"
     assert DEFAULT_CHECKPOINT.stat().st_size <= 20 * 2**20
     trk = ControlVAETracker()
     assert trk.policy.cfg.experts == 6

@@ -88,7 +88,7 @@ def keyframe_clip(keys: list[Key], fps: float = 20.0, name: str = "") -> Clip:
     low = km.lowest_point(poses[0])
     for p in poses:
         p.root_pos[2] -= low
-    return Clip.from_poses(poses, fps, {"name": name, "source": "freemotion.physics.synthetic"})
+    return Clip.from_poses(poses, fps, {"name": name, "source": "freemotion.tracking.synthetic"})
 
 
 def standing(seconds: float = 2.0, fps: float = 20.0) -> Clip:

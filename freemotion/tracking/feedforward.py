@@ -128,7 +128,7 @@ def feedforward_offsets(sim: Simulation, clip: Clip, scene=None) -> np.ndarray:
 
 def feedforward_at_steps(ref) -> np.ndarray:
     """(steps + 1, 23, 3) :func:`feedforward_offsets` of a
-    :class:`~freemotion.physics.reference.Reference`'s clip at every simulation step (linear
+    :class:`~freemotion.tracking.reference.Reference`'s clip at every simulation step (linear
     between frames, held past the clip's end)."""
     clip = ref.clip
     off = feedforward_offsets(ref.sim, clip, ref.scene).reshape(clip.num_frames, -1)

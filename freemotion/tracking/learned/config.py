@@ -22,7 +22,7 @@ from typing import Literal
 ActionMode = Literal["absolute", "residual", "feedforward"]
 #: absolute: the decoder outputs PD targets (the paper's); residual: offsets to the reference's
 #: targets; feedforward: offsets to the reference's targets plus the inverse-dynamics feed-forward
-#: offsets the sampling tracker plans around (freemotion.physics.feedforward).
+#: offsets the sampling tracker plans around (freemotion.tracking.feedforward).
 ACTION_MODES = ("absolute", "residual", "feedforward")
 
 

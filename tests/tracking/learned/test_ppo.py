@@ -7,7 +7,7 @@ import pytest
 from typer.testing import CliRunner
 
 from freemotion.cli import app
-from freemotion.tracking.ppo import PPO, RewardWeights, gae, tracking_reward
+from freemotion.tracking.learned.ppo import PPO, RewardWeights, gae, tracking_reward
 
 
 def test_gae_bootstraps_truncations_but_not_failures():

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from freemotion.tracking.collect import EpisodeResult
+from freemotion.tracking.learned.collect import EpisodeResult
 
 _FIELDS = {"state": (24, 13), "hm": (121,), "action": (69,), "next_state": (24, 13),
            "next_hm": (121,)}

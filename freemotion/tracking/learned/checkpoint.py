@@ -6,11 +6,11 @@ A checkpoint is a ``torch.save`` dictionary (read back with ``weights_only=True`
 key                meaning
 =================  ==================================================================
 ``format``         ``"freemotion.controlvae/1"``
-``model_config``   :class:`~freemotion.tracking.config.ModelConfig` as a dict
-``train_config``   :class:`~freemotion.tracking.config.TrainConfig` as a dict
+``model_config``   :class:`~freemotion.tracking.learned.config.ModelConfig` as a dict
+``train_config``   :class:`~freemotion.tracking.learned.config.TrainConfig` as a dict
 ``config_name``    ``cpu`` or ``paper`` (or ``custom``)
-``policy``         state dict of :class:`~freemotion.tracking.networks.Policy`
-``world_model``    state dict of :class:`~freemotion.tracking.networks.WorldModel`
+``policy``         state dict of :class:`~freemotion.tracking.learned.networks.Policy`
+``world_model``    state dict of :class:`~freemotion.tracking.learned.networks.WorldModel`
 ``optimizers``     ``{"policy": …, "world_model": …}`` (absent in exported checkpoints)
 ``counters``       iteration, env_steps, train_wall_s, updates
 ``tasks``          list of {name, hash, scene, frames}

@@ -6,11 +6,12 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from freemotion.physics.metrics import FAIL_DISTANCE, tracking_metrics
-from freemotion.physics.sampling_tracker import SamplingTracker
+from freemotion.tracking.metrics import FAIL_DISTANCE, tracking_metrics
+from freemotion.tracking.sampling import SamplingTracker
 from freemotion.physics.scene import Scene
-from freemotion.physics.synthetic import stepping_in_place
-from freemotion.physics.tracker import PDTracker, TrackerError, make_tracker
+from freemotion.tracking.synthetic import stepping_in_place
+from freemotion.tracking.pd import PDTracker
+from freemotion.tracking.registry import TrackerError, make_tracker
 
 
 @pytest.fixture(scope="module")
@@ -67,7 +68,7 @@ def test_registry():
 def test_track_cli_writes_all_outputs(tmp_path):
     from freemotion.cli import app
     from freemotion.motion.clip import Clip
-    from freemotion.physics.synthetic import standing
+    from freemotion.tracking.synthetic import standing
 
     src = tmp_path / "short.npz"
     standing().slice(0, 8).save(src)
@@ -97,7 +98,7 @@ def test_track_cli_writes_all_outputs(tmp_path):
 
 
 def test_side_by_side_frames_show_both_clips():
-    from freemotion.physics.synthetic import squat
+    from freemotion.tracking.synthetic import squat
     from freemotion.physics.video import GAP_PX, side_by_side_frames
 
     ref = squat()
@@ -110,9 +111,9 @@ def test_side_by_side_frames_show_both_clips():
 
 
 def test_feedforward_offsets_hold_a_standing_pose_better_than_plain_pd():
-    from freemotion.physics.feedforward import feedforward_at_steps, reference_torques
-    from freemotion.physics.reference import Reference, run_tracking
-    from freemotion.physics.synthetic import squat
+    from freemotion.tracking.feedforward import feedforward_at_steps, reference_torques
+    from freemotion.tracking.reference import Reference, run_tracking
+    from freemotion.tracking.synthetic import squat
 
     clip = squat()
     ref = Reference(clip, Scene.flat())
@@ -131,7 +132,7 @@ def test_feedforward_offsets_hold_a_standing_pose_better_than_plain_pd():
 def test_rewinding_restores_the_exact_state_and_redoes_the_windows(clip):
     """Backtracking (run_tracking's ``rewind``) restores the full physics state: a policy that
     depends on the state only replays the same trajectory after a rewind."""
-    from freemotion.physics.reference import Reference, run_tracking
+    from freemotion.tracking.reference import Reference, run_tracking
 
     def policy(sim, w):
         return ref.window_targets(w, 1)[0] + 0.01 * np.tanh(sim.data.qvel[6:75]).reshape(23, 3)
@@ -160,8 +161,8 @@ def test_sampling_tracker_rewinds_after_a_stumble_and_counts_them(clip):
 
 
 def test_jump_windows_plan_over_the_long_horizon(clip):
-    from freemotion.physics.reference import Reference
-    from freemotion.physics.sampling_tracker import SamplingConfig, _Planner
+    from freemotion.tracking.reference import Reference
+    from freemotion.tracking.sampling import SamplingConfig, _Planner
 
     ref = Reference(clip.slice(0, 40), Scene.flat())
     planner = _Planner(ref, SamplingConfig(samples=4, iterations=1, threads=1, horizon=0.25,

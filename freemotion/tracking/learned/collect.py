@@ -21,11 +21,11 @@ import torch
 from freemotion.body.kinematics import lowest_geom_point
 from freemotion.body.pose import HINGE_HI, HINGE_LO
 from freemotion.physics.sim import Simulation, SimulationDiverged
-from freemotion.tracking.config import ModelConfig
-from freemotion.tracking.data import Task
-from freemotion.tracking.features import (flat_obs, observe, pack_state, state_height_maps,
+from freemotion.tracking.learned.config import ModelConfig
+from freemotion.tracking.learned.data import Task
+from freemotion.tracking.learned.features import (flat_obs, observe, pack_state, state_height_maps,
                                           target_extra)
-from freemotion.tracking.networks import Policy
+from freemotion.tracking.learned.networks import Policy
 
 ACT_LO = torch.as_tensor(HINGE_LO.reshape(-1), dtype=torch.float32)
 ACT_HI = torch.as_tensor(HINGE_HI.reshape(-1), dtype=torch.float32)
@@ -44,7 +44,7 @@ def policy_inputs(state: torch.Tensor, hm: torch.Tensor, target: torch.Tensor,
 def decode_action(policy: Policy, obs: torch.Tensor, z: torch.Tensor,
                   base: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
     """(PD targets clipped to the hinge ranges, raw decoder output) for latents ``z``;
-    ``base`` is the task's :meth:`~freemotion.tracking.data.Task.action_base` (zeros in the
+    ``base`` is the task's :meth:`~freemotion.tracking.learned.data.Task.action_base` (zeros in the
     absolute mode)."""
     out = policy.decode(obs, z)
     a = out + base

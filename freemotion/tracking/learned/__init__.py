@@ -1,0 +1,1 @@
+"""The learned tracker: ControlVAE-style policy and world model, training, distillation, PPO."""
