@@ -7,7 +7,7 @@ Frames: positions and velocities are in the MuJoCo world frame (+Z up) unless a
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
 import mujoco
 import numpy as np
@@ -16,7 +16,6 @@ from freemotion.body.kinematics import QposLayout
 from freemotion.body.mjcf import ModelParts
 from freemotion.body.pose import Pose
 from freemotion.body.skeleton import SKELETON
-from freemotion.motion.clip import Clip
 from freemotion.physics.character import (
     COM_SENSOR,
     COM_VEL_SENSOR,
@@ -26,6 +25,9 @@ from freemotion.physics.character import (
     build_model,
     substeps,
 )
+
+if TYPE_CHECKING:  # physics knows nothing of motion: a clip only passes through set_from_clip
+    from freemotion.motion.clip import Clip
 
 #: Any |qvel| above this (m/s or rad/s) is treated as an exploded simulation.
 MAX_ABS_QVEL = 200.0
