@@ -17,8 +17,8 @@ Checks (the exit status is 1 when one fails, so the script also serves as a CI s
 * **cycles**: strongly connected components of more than one module (Tarjan), separately for
   the top-level graph (an import-time cycle) and for all edges (a dependency cycle);
 * **layers**: every edge between two layers must follow :data:`LAYERS`, the design notes'
-  table (``/work/shared/design.md``, "Layout") written once, as data. A layer may use the layers
-  it lists, the ones those list, and so on; every layer may use :data:`BASE`.
+  table ("Layout") written once, as data (``docs/architecture.md`` shows it). A layer may use the
+  layers it lists, the ones those list, and so on; every layer may use :data:`BASE`.
 
 Sizes: the longest functions by their *own* lines (a function's lines minus those of the
 functions and classes nested in it, so ``register(app)`` is not charged for the commands it
@@ -312,7 +312,9 @@ def check_layers(edges: list[Edge], layers: Mapping[str, tuple[str, ...]] = LAYE
         elif dst in allowed[src]:
             continue
         else:
-            reason = f"{src} may use {', '.join(sorted(allowed[src] - {src})) or 'nothing'}"
+            listed = ", ".join(layers[src])
+            reason = (f"{src} may import {listed} (transitively), " if listed else
+                      f"{src} may import only ") + ", ".join(base)
         bad.append(Violation(e.source, e.target, e.file, e.line, e.kind, src, dst, reason))
     return bad
 
@@ -437,10 +439,10 @@ def measure(root: Path, top: int = 10) -> Report:
 
 def format_text(r: Report, top: int) -> str:
     lines = [f"modules: {r.modules} ({r.lines} lines)",
-             f"import statements: {r.import_statements_top} top-level, "
-             f"{r.import_statements_function} inside functions",
-             f"imports of freemotion modules: {r.edges_top} top-level, {r.edges_function} "
-             f"inside functions, {r.edges_string} by string"]
+             (f"import statements: {r.import_statements_top} top-level, "
+              f"{r.import_statements_function} inside functions"),
+             (f"imports of freemotion modules: {r.edges_top} top-level, {r.edges_function} "
+              f"inside functions, {r.edges_string} by string")]
     for label, cyc in (("top-level", r.cycles_top), ("all edges", r.cycles_all)):
         lines.append(f"cycles ({label}): {len(cyc)}")
         lines += [f"  {' -> '.join(c)}" for c in cyc]
@@ -461,7 +463,9 @@ def format_text(r: Report, top: int) -> str:
     if r.scripts_not_checked:
         lines.append("scripts outside the packages (not modules, not checked): "
                      + ", ".join(r.scripts_not_checked))
-    lines.append("ok" if r.ok else "FAILED: cycles or layer violations above")
+    n_cycles = len(r.cycles_top) + len(r.cycles_all)
+    lines.append("ok: no cycles, no layer violations" if r.ok else
+                 f"FAILED: {n_cycles} cycles, {len(r.violations)} layer violations (above)")
     return "\n".join(lines)
 
 

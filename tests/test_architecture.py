@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import importlib.util
 import json
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -78,6 +79,17 @@ def test_known_violations_still_exist(report) -> None:
 def test_every_layer_is_in_the_table(report) -> None:
     layers = {arch.layer_of(m) for m in arch.module_names(REPO)}
     assert layers <= set(arch.LAYERS) | set(arch.BASE), sorted(layers - set(arch.LAYERS))
+
+
+def test_the_docs_table_is_the_scripts_table() -> None:
+    text = (REPO / "docs" / "architecture.md").read_text()
+    section = text.split("## Who may import whom", 1)[1].split("\n## ", 1)[0]
+    rows = {}
+    for line in section.splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if len(cells) == 3 and cells[0].startswith("`"):
+            rows[cells[0].strip("`")] = tuple(re.findall(r"`(\w+)`", cells[1]))
+    assert rows == arch.LAYERS
 
 
 # --- the checker itself, on small packages ----------------------------------------------------
@@ -168,11 +180,11 @@ def test_sizes_charge_nested_functions_to_themselves(tmp_path: Path) -> None:
 
 def test_command_line_json(tmp_path: Path) -> None:
     proc = subprocess.run([sys.executable, str(SCRIPT), "--json", "--top", "3"],
-                          capture_output=True, text=True, timeout=120)
+                          capture_output=True, text=True, timeout=120, check=False)
     data = json.loads(proc.stdout)
     assert proc.returncode == (0 if data["ok"] else 1)
     assert len(data["largest_functions"]) == 3 and len(data["largest_files"]) == 3
     assert data["modules"] > 100 and data["edges_function"] > 0
     bad = subprocess.run([sys.executable, str(SCRIPT), "--root", str(tmp_path)],
-                         capture_output=True, text=True, timeout=120)
+                         capture_output=True, text=True, timeout=120, check=False)
     assert bad.returncode == 2 and "no freemotion/ folder" in bad.stderr

@@ -3,7 +3,7 @@
 Run it with a ``freemotion`` that has both the agents package (builtin planner) and the motion
 package (interpolation) on ``PYTHONPATH`` (the tracking package itself never imports ``agents``)::
 
-    PYTHONPATH=CHECKOUT python freemotion/tracking/checkpoints/make_default_clips.py OUT
+    PYTHONPATH=CHECKOUT python freemotion/tracking/learned/checkpoints/make_default_clips.py OUT
 
 (for the shipped checkpoint: a copy of the ``agents`` branch at fbba096 with ``freemotion/motion``
 of the ``motion`` branch at 056383e.)
