@@ -2,9 +2,17 @@
 
 Every error FreeMotion raises on purpose derives from :class:`FreeMotionError`, so a caller can
 catch them all with one ``except``; most also keep a built-in base (``ValueError``,
-``RuntimeError``, ``OSError`` …) for callers that relied on it. The command line turns a
-:class:`FreeMotionError` into a one-line message and an exit code (:attr:`FreeMotionError.exit_code`:
-2 for usage and bad input, 1 for a run that failed).
+``RuntimeError`` …) for callers that relied on it. Each class stays in the module that owns it
+and derives from one of the classes here, so no module gains a dependency beyond this one.
+
+The command line turns a :class:`FreeMotionError` into a one-line message and the exit code
+:attr:`FreeMotionError.exit_code`. The rule for that code:
+
+* 2 — usage and bad input: a bad file, a bad flag or value, an unknown name, a model spec or
+  configuration that cannot be used (:class:`InputError`, or ``exit_code = 2`` on a class that
+  must keep another built-in base);
+* 1 — a run that started and failed: a diverged simulation, a model that did not answer usefully,
+  a stage or tool that failed (:class:`RunError`, or the root's default).
 """
 
 from __future__ import annotations
@@ -23,4 +31,10 @@ class InputError(FreeMotionError, ValueError):
     exit_code = 2
 
 
-__all__ = ["FreeMotionError", "InputError"]
+class RunError(FreeMotionError, RuntimeError):
+    """A run that started on good input and failed on the way (exit code 1)."""
+
+    exit_code = 1
+
+
+__all__ = ["FreeMotionError", "InputError", "RunError"]
