@@ -21,7 +21,8 @@ DEFAULT_SIZE_PX = 512
 
 
 class VideoError(ClipError):
-    """A video that cannot be written (bad size, bad frame rate, no writer)."""
+    """A video that cannot be written or made (bad size, bad or differing frame rates, no frames);
+    also the error of :mod:`freemotion.physics.video`."""
 
 
 def ffmpeg_available() -> bool:

@@ -16,15 +16,12 @@ from pathlib import Path
 import numpy as np
 
 from freemotion.motion.clip import Clip
+from freemotion.motion.video import VideoError
 
 #: Default size of each half of the picture (pixels).
 DEFAULT_SIDE_PX = 384
 #: Gap between the two halves (pixels, white).
 GAP_PX = 4
-
-
-class VideoError(ValueError):
-    """A side-by-side video that cannot be made (bad size, frame rates that differ, no frames)."""
 
 
 def side_by_side_frames(reference: Clip, tracked: Clip, *, parts=None, width: int = DEFAULT_SIDE_PX,
