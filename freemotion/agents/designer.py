@@ -20,6 +20,7 @@ from freemotion.agents.spec import (
     KeyframeSpec,
     parse_designer_output,
 )
+from freemotion.errors import RunError
 from freemotion.llm import Message
 
 #: ``D_0`` of the paper.
@@ -28,7 +29,7 @@ INITIAL_DESCRIPTION = "The humanoid is standing on the ground."
 DESIGNER_RETRIES = 1
 
 
-class AgentError(RuntimeError):
+class AgentError(RunError):
     """An agent could not produce a usable answer (after its retries)."""
 
 

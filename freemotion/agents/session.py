@@ -32,6 +32,7 @@ from freemotion.body.mjcf import ModelParts
 from freemotion.body.pose import Pose
 from freemotion.body.skeleton import BODY_PART_ORDER
 from freemotion.commands import Poser
+from freemotion.errors import InputError
 from freemotion.llm import ChatModel, GenerationParams, create_model, resolve_config
 from freemotion.render.renderer import encode_png
 
@@ -46,7 +47,7 @@ STATE_FORMAT = "freemotion.keyframe_state/1"
 REPORT_FORMAT = "freemotion.keyframe_report/1"
 
 
-class SessionError(ValueError):
+class SessionError(InputError):
     """Bad settings, or a run folder that cannot be resumed."""
 
 

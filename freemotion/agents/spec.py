@@ -26,6 +26,8 @@ from __future__ import annotations
 import re
 from dataclasses import asdict, dataclass, field
 
+from freemotion.errors import FreeMotionError
+
 #: The body parts the designer describes, in the paper's order (the pelvis has its sentences).
 DESCRIBED_PARTS: tuple[str, ...] = ("left_leg", "right_leg", "torso", "head", "left_arm",
                                     "right_arm")
@@ -68,8 +70,10 @@ _MOVE_DIRS: dict[str, tuple[int, float]] = {
 }
 
 
-class DesignerOutputError(ValueError):
-    """A designer answer that cannot be used; the message says why and is shown to the model."""
+class DesignerOutputError(FreeMotionError, ValueError):
+    """A designer answer that cannot be used; the message says why and is shown to the model.
+
+    The model's answer, not the user's input: exit code 1 (a run that failed)."""
 
 
 @dataclass(frozen=True)

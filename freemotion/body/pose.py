@@ -24,11 +24,12 @@ from freemotion.body.frames import (
     rotmat_mj_to_agent,
 )
 from freemotion.body.skeleton import SKELETON, Skeleton
+from freemotion.errors import InputError
 
 POSE_FORMAT = "freemotion.pose/1"
 
 
-class PoseError(ValueError):
+class PoseError(InputError):
     """A pose that cannot be built or read (wrong shapes, NaN, unknown joints, a broken file)."""
 
 

@@ -8,6 +8,8 @@ summary of the cause is part of our message instead.
 
 from __future__ import annotations
 
+from freemotion.errors import FreeMotionError
+
 from .redact import redact
 
 __all__ = [
@@ -20,8 +22,8 @@ __all__ = [
 ]
 
 
-class LLMError(Exception):
-    """Base class of every error raised by :mod:`freemotion.llm`."""
+class LLMError(FreeMotionError):
+    """Base class of every error raised by :mod:`freemotion.llm`; a model that failed (exit 1)."""
 
     def __init__(self, message: str) -> None:
         super().__init__(redact(message))
@@ -37,6 +39,8 @@ class LLMConfigError(LLMError):
 
     The message names the environment variable or config key to set.
     """
+
+    exit_code = 2
 
 
 class LLMUnreachable(LLMError):
@@ -61,3 +65,6 @@ class LLMResponseError(LLMError):
 
 class LLMAuthenticationError(LLMResponseError, LLMConfigError):
     """The server rejected the credentials (HTTP 401/403): both a response and a config problem."""
+
+    #: The user fixes it by setting a key, so it counts as configuration (as LLMConfigError).
+    exit_code = 2

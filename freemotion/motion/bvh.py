@@ -27,12 +27,14 @@ from pathlib import Path
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from freemotion.errors import InputError
+
 ROTATION_CHANNELS = ("Xrotation", "Yrotation", "Zrotation")
 POSITION_CHANNELS = ("Xposition", "Yposition", "Zposition")
 CHANNEL_NAMES = POSITION_CHANNELS + ROTATION_CHANNELS
 
 
-class BvhError(ValueError):
+class BvhError(InputError):
     """A BVH file that cannot be read; ``line`` is the 1-based line number (or None)."""
 
     def __init__(self, message: str, line: int | None = None, path: str | Path | None = None):

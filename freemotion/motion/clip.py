@@ -32,11 +32,12 @@ import numpy as np
 
 from freemotion.body.pose import Pose
 from freemotion.body.skeleton import SKELETON
+from freemotion.errors import InputError
 
 CLIP_FORMAT = "freemotion.clip/1"
 
 
-class ClipError(ValueError):
+class ClipError(InputError):
     """A clip that cannot be built or read."""
 
 

@@ -47,6 +47,7 @@ from freemotion.body.frames import (
     rotmat_agent_to_mj,
 )
 from freemotion.body.skeleton import END_SITES, SKELETON
+from freemotion.errors import InputError
 from freemotion.motion.bvh import ROTATION_CHANNELS, Bvh
 from freemotion.motion.clip import Clip
 from freemotion.motion.euler import align_quat_signs, angles_from_matrices
@@ -68,7 +69,7 @@ TPOSE_NONZERO_FRACTION = 0.2
 FLAT_FOOT_MAX_SIN = float(np.sin(np.radians(35.0)))
 
 
-class RetargetError(ValueError):
+class RetargetError(InputError):
     """A skeleton that cannot be mapped onto ours (unknown or missing joints, no up axis)."""
 
 

@@ -35,6 +35,7 @@ from typing import Any
 import numpy as np
 
 from freemotion.body.mjcf import ModelParts
+from freemotion.errors import InputError
 from freemotion.physics.geometry import SceneGeometry
 
 SCENE_FORMAT = "freemotion.scene/1"
@@ -58,7 +59,7 @@ _TERRAIN_PARAMS = {
 _OPTIONAL = {"stepping_stones": {"steps"}, "objects": {"objects"}}
 
 
-class SceneError(ValueError):
+class SceneError(InputError):
     """A scene that cannot be built or read; the message names the bad field and what is allowed."""
 
 

@@ -16,6 +16,7 @@ from freemotion.body.kinematics import QposLayout
 from freemotion.body.mjcf import ModelParts
 from freemotion.body.pose import Pose
 from freemotion.body.skeleton import SKELETON
+from freemotion.errors import RunError
 from freemotion.motion.clip import Clip
 from freemotion.physics.character import (
     COM_SENSOR,
@@ -34,7 +35,7 @@ _FATAL_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BA
                    mujoco.mjtWarning.mjWARN_BADQVEL)
 
 
-class SimulationDiverged(RuntimeError):
+class SimulationDiverged(RunError):
     """The simulation produced a non-finite or absurd state. ``time`` is the simulated time (s)
     and ``frame`` the control step at which it was detected; ``reason`` says what was wrong."""
 

@@ -23,6 +23,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from freemotion.body.frames import UP_MJ
+from freemotion.errors import InputError
 
 DEFAULT_AZIMUTH_DEG = 45.0
 DEFAULT_DISTANCE_M = 3.2
@@ -31,7 +32,7 @@ DEFAULT_HEIGHT_M = 0.6
 DEFAULT_FOVY_DEG = 45.0
 
 
-class CameraError(ValueError):
+class CameraError(InputError):
     """A camera state that cannot be used (non-finite values, a non-positive distance)."""
 
 

@@ -24,6 +24,7 @@ from freemotion.body.kinematics import QposLayout  # noqa: E402
 from freemotion.body.mjcf import END_SITES, ModelParts, humanoid_xml  # noqa: E402
 from freemotion.body.pose import Pose  # noqa: E402
 from freemotion.body.skeleton import SKELETON  # noqa: E402
+from freemotion.errors import InputError  # noqa: E402
 from freemotion.render.camera import (  # noqa: E402
     DEFAULT_FOVY_DEG,
     CameraPose,
@@ -51,7 +52,7 @@ LABEL_NAMES: tuple[str, ...] = tuple(SKELETON.names) + tuple(END_SITES)
 Labels = bool | Sequence[str] | None
 
 
-class RenderError(ValueError):
+class RenderError(InputError):
     """A picture that cannot be made: bad size, bad pose, unknown label, closed renderer, or a
     scene that does not compile."""
 

@@ -11,10 +11,12 @@ import re
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
+from freemotion.errors import InputError
+
 TASKS = ("synthesis", "style", "hsi", "stepping-stones")
 
 
-class TaskError(ValueError):
+class TaskError(InputError):
     """A bad task setting (unknown case, task or option); the message lists what is allowed."""
 
 

@@ -23,11 +23,13 @@ from pathlib import Path
 
 import numpy as np
 
+from freemotion.errors import InputError
+
 PREVIEW = "preview.mp4"
 VIDEO_PX = 320
 
 
-class CompareError(ValueError):
+class CompareError(InputError):
     """Nothing to compare (no common finished cases) or an unreadable run folder."""
 
 

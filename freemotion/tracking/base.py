@@ -10,7 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any, Callable, Protocol, runtime_checkable
 
-from freemotion.errors import FreeMotionError
+from freemotion.errors import InputError
 from freemotion.motion.clip import Clip
 from freemotion.physics.scene import Scene
 
@@ -18,7 +18,7 @@ from freemotion.physics.scene import Scene
 Progress = Callable[[int, int], None]
 
 
-class TrackerError(FreeMotionError, ValueError):
+class TrackerError(InputError):
     """An unknown or unavailable tracker, or bad tracker options."""
 
 

@@ -18,6 +18,8 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from freemotion.errors import RunError
+
 #: Looked up in this order on PATH; ``FREEMOTION_CHROMIUM`` (a path) overrides.
 CHROMIUM_NAMES = ("chromium", "chromium-browser", "google-chrome", "google-chrome-stable")
 #: The flags the project promises the page works under (WebGL then runs on SwiftShader, or the
@@ -28,7 +30,7 @@ SWIFTSHADER_FLAGS = ("--use-angle=swiftshader", "--enable-unsafe-swiftshader")
 DEFAULT_TIMEOUT_S = 30.0
 
 
-class BrowserError(RuntimeError):
+class BrowserError(RunError):
     """Chromium is missing, did not start, or answered a command with an error."""
 
 

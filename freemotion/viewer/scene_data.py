@@ -30,6 +30,7 @@ from freemotion.body.frames import AGENT_FROM_MJ, mj_to_agent, rotmat_mj_to_agen
 from freemotion.body.kinematics import QposLayout  # noqa: E402
 from freemotion.body.mjcf import ModelParts, humanoid_xml  # noqa: E402
 from freemotion.body.skeleton import SKELETON  # noqa: E402
+from freemotion.errors import InputError  # noqa: E402
 from freemotion.motion.clip import Clip  # noqa: E402
 from freemotion.render.scene import GRID_CELL_M, GROUND_RGB  # noqa: E402
 
@@ -52,7 +53,7 @@ VISIBLE_GEOM_GROUPS = (0, 1, 2)
 STATIC_DECIMALS = 5
 
 
-class ViewerError(ValueError):
+class ViewerError(InputError):
     """Data that the viewer cannot show (an empty clip set, a clip of another skeleton …)."""
 
 

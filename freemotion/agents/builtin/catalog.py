@@ -14,9 +14,10 @@ import re
 from dataclasses import dataclass, field, replace
 
 from freemotion.agents.builtin.posture import Posture
+from freemotion.errors import InputError
 
 
-class CatalogueError(ValueError):
+class CatalogueError(InputError):
     """An instruction outside the builtin catalogue."""
 
 

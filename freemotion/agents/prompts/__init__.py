@@ -15,6 +15,8 @@ from importlib import resources
 from pathlib import Path
 from string import Template
 
+from freemotion.errors import InputError
+
 #: The prompt versions used by default.
 DESIGNER_PROMPT = "designer_v1"
 ANIMATOR_PROMPT = "animator_v1"
@@ -22,7 +24,7 @@ ANIMATOR_PROMPT = "animator_v1"
 _SECTION = re.compile(r"^=== *([a-z0-9_]+) *===\s*$", re.MULTILINE)
 
 
-class PromptError(ValueError):
+class PromptError(InputError):
     """A template that is missing, has no such section, or lacks a value for a placeholder."""
 
 

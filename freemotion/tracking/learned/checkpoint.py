@@ -31,11 +31,13 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from freemotion.errors import InputError
+
 CHECKPOINT_FORMAT = "freemotion.controlvae/1"
 REQUIRED_KEYS = ("format", "model_config", "policy", "world_model", "counters")
 
 
-class TrackingCheckpointError(ValueError):
+class TrackingCheckpointError(InputError):
     """A checkpoint that cannot be used; the message says what is wrong and what was expected."""
 
 

@@ -19,6 +19,8 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass, field, replace
 from typing import Literal
 
+from freemotion.errors import InputError
+
 ActionMode = Literal["absolute", "residual", "feedforward"]
 #: absolute: the decoder outputs PD targets (the paper's); residual: offsets to the reference's
 #: targets; feedforward: offsets to the reference's targets plus the inverse-dynamics feed-forward
@@ -110,7 +112,7 @@ CONFIGS: dict[str, tuple[ModelConfig, TrainConfig]] = {
 }
 
 
-class ConfigError(ValueError):
+class ConfigError(InputError):
     """An unknown configuration name or action mode."""
 
 

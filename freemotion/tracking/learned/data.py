@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
+from freemotion.errors import InputError
 from freemotion.motion.clip import Clip
 from freemotion.physics.character import CONTROL_HZ
 from freemotion.physics.scene import Scene
@@ -23,7 +24,7 @@ from freemotion.tracking.learned.features import pack_state, state_height_maps
 CLIP_SUFFIXES = (".npz", ".bvh")
 
 
-class TrackingDataError(ValueError):
+class TrackingDataError(InputError):
     """Clips that cannot be used for training (missing, unreadable, wrong kind)."""
 
 

@@ -33,6 +33,7 @@ from typing import Callable
 import numpy as np
 import torch
 
+from freemotion.errors import FreeMotionError
 from freemotion.physics.character import CONTROL_HZ
 from freemotion.tracking.learned.buffer import ReplayBuffer
 from freemotion.tracking.learned.checkpoint import (CHECKPOINT_FORMAT, TrackingCheckpointError,
@@ -58,8 +59,11 @@ ERR_FLOOR = 0.05
 FAIL_LOOKBACK = 10
 
 
-class TrainingError(RuntimeError):
+class TrainingError(FreeMotionError, RuntimeError):
     """Training cannot start or continue (no tasks, CUDA missing, incompatible resume)."""
+
+    #: Each is a usage error (what was asked for cannot be done here); RuntimeError kept for callers.
+    exit_code = 2
 
 
 def resolve_device(name: str) -> torch.device:
