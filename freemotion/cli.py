@@ -2,15 +2,60 @@
 
 Each package that offers commands has a ``cli.py`` with ``register(app)``; this module only
 assembles them, so the command modules stay next to the code they drive.
+
+Errors: a :class:`~freemotion.errors.FreeMotionError` that leaves any command becomes
+``error: <message>`` on one line of stderr and the exit code of the error (2 usage or bad input,
+1 a failed run); every other exception keeps its traceback, since it is a bug.
 """
 
 from __future__ import annotations
 
 import importlib
+import sys
+from collections.abc import Sequence
+from typing import Any
 
 import typer
+from typer.core import TyperGroup
 
-app = typer.Typer(add_completion=False, no_args_is_help=True,
+from freemotion.errors import FreeMotionError
+
+
+def error_line(e: BaseException) -> str:
+    """``e``'s message on one line (line breaks folded into spaces; the class name if empty)."""
+    return " ".join(line.strip() for line in str(e).splitlines() if line.strip()) \
+        or type(e).__name__
+
+
+def print_error(e: FreeMotionError) -> None:
+    """Write ``error: <message>`` on one line of stderr (rich markup in the message escaped)."""
+    from rich.console import Console
+    from rich.markup import escape
+
+    # soft_wrap: rich would otherwise break a long message at the console width.
+    Console(stderr=True, soft_wrap=True, highlight=False).print(
+        f"[red]error:[/red] {escape(error_line(e))}")
+
+
+class FreeMotionGroup(TyperGroup):
+    """The top-level command group: the one place where a FreeMotionError from any command (its
+    options included) becomes a one-line message and its exit code (see the module docstring)."""
+
+    def main(self, args: Sequence[str] | None = None, prog_name: str | None = None,
+             complete_var: str | None = None, standalone_mode: bool = True,
+             windows_expand_args: bool = True, **extra: Any) -> Any:
+        try:
+            return super().main(args=args, prog_name=prog_name, complete_var=complete_var,
+                                standalone_mode=standalone_mode,
+                                windows_expand_args=windows_expand_args, **extra)
+        except FreeMotionError as e:
+            if not standalone_mode:  # the caller asked for the exceptions (as click does)
+                raise
+            print_error(e)
+            sys.exit(e.exit_code)
+
+
+app = typer.Typer(cls=FreeMotionGroup, add_completion=False, no_args_is_help=True,
                   help="FreeMotion: text to physically plausible humanoid motion.")
 #: ``freemotion bench …``: benchmarks that print JSON (see bench/README.md).
 bench_app = typer.Typer(no_args_is_help=True, help="Benchmarks (JSON on stdout).")

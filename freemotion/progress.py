@@ -61,7 +61,8 @@ class PipelineProgress:
 
 def user_error(e: BaseException) -> str | None:
     """The message to show for an expected error, or None for a bug (re-raised)."""
-    from freemotion.llm.errors import LLMError
+    from freemotion.errors import FreeMotionError
 
-    expected: tuple[type[BaseException], ...] = (LLMError, ValueError, RuntimeError, OSError)
+    expected: tuple[type[BaseException], ...] = (FreeMotionError, ValueError, RuntimeError,
+                                                 OSError)
     return str(e) if isinstance(e, expected) else None
