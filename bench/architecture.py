@@ -42,11 +42,11 @@ PACKAGE = "freemotion"
 #: the package's own ``__init__`` (``freemotion.generate``) belongs to ``api``.
 LAYERS: dict[str, tuple[str, ...]] = {
     "body": (),                                   # numpy, mujoco; nothing of agents
-    "commands": ("body",),
+    "commands": ("body", "render"),               # `freemotion pose` draws each step
     "render": ("body",),
     "llm": (),                                    # nothing of motion
     "agents": ("body", "commands", "render", "llm"),
-    "motion": ("body",),
+    "motion": ("body", "render"),                 # video export renders frames
     "physics": ("body",),                         # the simulation; never tracking
     "tracking": ("physics", "motion"),            # never agents
     # Not in the design table: the offline HTML viewer of clips (and scenes), drawn like render.

@@ -24,18 +24,11 @@ SCRIPT = REPO / "bench" / "architecture.py"
 #: ``test_no_new_layer_violations``; a fixed one fails ``test_known_violations_still_exist``
 #: until its line here is deleted, so this list never hides anything.
 KNOWN_VIOLATIONS: dict[tuple[str, str], str] = {
-    ("freemotion.commands.cli", "freemotion.render"):
-        "`freemotion pose` renders a picture per step; the command belongs to a layer that "
-        "knows render (agents) or the table lets commands' CLI use render",
-    ("freemotion.motion.video", "freemotion.render"):
-        "video export renders frames; the design table lists no render dependency for motion",
     ("freemotion.physics.video", "freemotion.motion.clip"):
         "side-by-side tracking video: only `freemotion track` uses it; it belongs with the "
         "tracking outputs (pipeline export stage)",
     ("freemotion.physics.video", "freemotion.render"): "same file as above",
     ("freemotion.physics.video", "freemotion.motion.video"): "same file as above",
-    ("freemotion.progress", "freemotion.llm.errors"):
-        "user_error lists LLMError by name; the exception root FreeMotionError removes it",
     ("freemotion.tasks.runner", "freemotion.api"):
         "the tasks run freemotion.api.generate; they should call the pipeline package",
 }
