@@ -21,37 +21,33 @@
 ============================  ==============================================================
 
 Every stage saves its output before the next starts; ``resume=True`` skips finished stages (and
-the agents skip finished model requests).
+the agents skip finished model requests). The stages are the functions of
+:mod:`freemotion.pipeline.stages`; ``report.json`` is a :class:`~freemotion.pipeline.RunReport`.
 """
 
 from __future__ import annotations
 
-import json
-import shutil
-import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 from freemotion.motion.clip import Clip
+from freemotion.pipeline import stages
+from freemotion.pipeline.report import MotionSource, RunReport
+from freemotion.pipeline.run_folder import (
+    KINEMATIC,
+    MOTION,
+    OUTPUTS,
+    REPORT,
+    TRACKED,
+    TRACKING,
+    PipelineError,
+    RunFolder,
+)
+from freemotion.progress import Progress, ProgressEvent, ignore
 
-#: The run folder's files, named once.
-KINEMATIC = "motion_kinematic.npz"
-MOTION = "motion.npz"
-TRACKED = "motion_tracked.npz"
-TRACKING = "tracking.json"
-REPORT = "report.json"
-OUTPUTS = {
-    "bvh": "motion.bvh",
-    "humanml3d": "motion_humanml3d.npy",
-    "smpl": "motion_smpl.npz",
-    "preview": "preview.mp4",
-    "viewer": "viewer.html",
-}
-
-
-class PipelineError(RuntimeError):
-    """A stage of the pipeline that cannot run (bad tracker name, unreadable run folder)."""
+__all__ = ["generate", "load", "Result", "RunReport", "MotionSource", "ProgressEvent",
+           "PipelineError", "OUTPUTS", "KINEMATIC", "MOTION", "TRACKED", "TRACKING", "REPORT"]
 
 
 @dataclass
@@ -62,43 +58,15 @@ class Result:
     instruction: str
     kinematic: Clip
     tracked: Clip | None
-    report: dict[str, Any]
+    report: RunReport
     paths: dict[str, Path] = field(default_factory=dict)
 
     @property
     def motion(self) -> Clip:
         """The clip to use (``motion.npz``): the tracked one when tracking succeeded."""
-        ok = self.tracked is not None and bool(self.report.get("tracking", {}).get("success"))
-        return self.tracked if ok else self.kinematic
-
-
-def _stage(report: dict, name: str, say: Callable[[str, str], None]):
-    class _Timer:
-        def __enter__(self):
-            say(name, "")
-            self.t0 = time.perf_counter()
-            return self
-
-        def __exit__(self, *exc):
-            report.setdefault("stages", {})[name] = {"seconds": time.perf_counter() - self.t0}
-            return False
-
-    return _Timer()
-
-
-def _keyframe_infos(run, parts, size: int = 256):
-    """Keyframe markers for the viewer: time, texts and a picture of each keyframe's pose."""
-    from freemotion.render import CameraState, Renderer
-    from freemotion.viewer import KeyframeInfo
-
-    infos = []
-    with Renderer(size, size, parts=parts) as renderer:
-        for k in run.keyframes:
-            details = k.spec.to_dict() if k.spec is not None else {}
-            details = {key: str(v) for key, v in details.items() if v not in (None, "")}
-            infos.append(KeyframeInfo(k.time_s, k.description, details,
-                                      renderer.render_png(k.pose, CameraState())))
-    return infos
+        t = self.report.tracking
+        ok = self.tracked is not None and t is not None and bool(t.success)
+        return self.tracked if ok and self.tracked is not None else self.kinematic
 
 
 def generate(
@@ -120,7 +88,7 @@ def generate(
     preview: bool = True,
     policy: str | Path | None = None,
     tracker_options: dict[str, Any] | None = None,
-    progress: Callable[[str, str], None] | None = None,
+    progress: Progress | None = None,
 ) -> Result:
     """Instruction → keyframes (MLLM agents) → 20 fps clip → physics tracking → exports.
 
@@ -138,151 +106,52 @@ def generate(
         resume: continue an interrupted run in ``out``.
         tracker_options: keyword options of the tracker, over the registry's defaults
             (:data:`freemotion.tracking.registry.TRACKERS`).
-        progress: called as ``progress(stage, line)`` while running.
+        progress: told a :class:`~freemotion.progress.ProgressEvent` at each step (each stage,
+            the agents' keyframes, body parts and commands, the tracker's control windows).
     Returns:
         the :class:`Result`; everything is also on disk in ``out``.
     """
-    from freemotion.agents.session import KeyframeRun, generate_keyframes
-    from freemotion.motion.interpolate import interpolate_keyframes
     from freemotion.physics.scene import Scene
-
-    say = progress or (lambda stage, line: None)
-    folder = Path(out) if out is not None else Path("runs") / time.strftime("%Y%m%d-%H%M%S")
-    if folder.exists() and any(folder.iterdir()) and not resume:
-        raise PipelineError(f"{folder} already holds files; pass resume=True (--resume) to "
-                            "continue that run, or choose another folder")
-    folder.mkdir(parents=True, exist_ok=True)
     from freemotion.tracking.registry import TrackerError, resolve_tracker
 
+    folder = RunFolder.open(out, resume=resume)
     try:
         tracker_name = resolve_tracker(tracker)
     except TrackerError as e:
         raise PipelineError(str(e)) from None
     scene_obj = Scene.parse(scene)
     parts = scene_obj.parts()
-    report: dict[str, Any] = {"instruction": text, "scene": scene_obj.to_dict(),
-                              "tracker": tracker_name}
-    if resume and (folder / REPORT).exists():
-        report.update({k: v for k, v in json.loads((folder / REPORT).read_text()).items()
-                       if k == "stages"})
+    previous = folder.read_report() if resume else None
+    report = RunReport(text, scene_obj.to_dict(), tracker_name,
+                       stages=dict(previous.stages) if previous is not None else {})
+    ctx = stages.StageContext(folder, report, previous, resume, progress or ignore)
+    options = dict(tracker_options or {})
+    if tracker_name == "controlvae" and policy:
+        options["policy"] = policy
 
-    # 1. keyframes (the agents save every step; a finished run is read back)
-    with _stage(report, "keyframes", say):
-        done = (folder / "keyframes.json").exists() and (folder / "state.json").exists() and \
-            json.loads((folder / "keyframes.json").read_text()).get("stop_reason") not in (
-                None, "", "running")  # "running": a checkpoint of an interrupted stage
-        if resume and done:
-            run = KeyframeRun.load(folder)
-        else:
-            has_state = (folder / "state.json").exists()
-            run = generate_keyframes(
-                text, llm=llm, out_dir=folder, max_keyframes=max_keyframes,
-                commands_per_part=commands_per_part, seed=seed, temperature=temperature,
-                ablation=ablation, task=task, resume=resume and has_state, no_cache=no_cache,
-                scene=parts, progress=lambda line: say("keyframes", line))
-        if run.notice:
-            report["notice"] = run.notice
-        report["model"] = run.model
-        report["agents"] = run.report
-
-    # 2. interpolation
-    with _stage(report, "interpolation", say):
-        times = run.times_s
-        intervals = [float(b - a) for a, b in zip(times[:-1], times[1:])]
-        if len(run.keyframes) < 2:
-            raise PipelineError("the designer produced no keyframe after the start pose; "
-                                "nothing to interpolate (see transcript.jsonl)")
-        kinematic = interpolate_keyframes(run.poses, intervals, fps=fps,
-                                          meta={"instruction": text, "source": "keyframes"})
-        kinematic.save(folder / KINEMATIC)
-
-    # 3. physics tracking
-    tracked: Clip | None = None
-    with _stage(report, "tracking", say):
-        if tracker_name == "none":
-            report["tracking"] = {"tracker": "none"}
-        elif resume and (folder / TRACKED).exists() and (folder / TRACKING).exists():
-            tracked = Clip.load(folder / TRACKED)
-            report["tracking"] = json.loads((folder / TRACKING).read_text())
-        else:
-            from freemotion.tracking.metrics import tracking_metrics
-            from freemotion.tracking.registry import make_tracker
-
-            options = dict(tracker_options or {})
-            if tracker_name == "controlvae" and policy:
-                options["policy"] = policy
-            result = make_tracker(tracker_name, **options).track(kinematic, scene_obj)
-            tracked = result.clip
-            metrics = tracking_metrics(kinematic, tracked)
-            metrics.update(tracker=tracker_name, reason=result.reason,
-                           failed_frame=result.failed_frame,
-                           wall_s_per_motion_s=result.wall_s_per_motion_s)
-            tracked.meta.update(instruction=text, source=f"tracked:{tracker_name}")
-            tracked.save(folder / TRACKED)
-            (folder / TRACKING).write_text(json.dumps(metrics, indent=2, default=float))
-            report["tracking"] = metrics
-
-    # 4. exports: of the tracked clip when tracking succeeded; a failed (shortened) simulation
-    # is kept beside it, but the exports keep the full kinematic motion and say so.
-    ok = tracked is not None and bool(report["tracking"].get("success"))
-    motion = tracked if ok else kinematic
-    if tracker_name == "none":
-        report["motion_source"] = "kinematic (no tracking requested)"
-    elif ok:
-        report["motion_source"] = "tracked"
-    else:
-        t = report["tracking"]
-        report["motion_source"] = (f"kinematic (tracking failed at frame {t.get('failed_frame')}: "
-                                   f"{t.get('reason', '')})")
-    shutil.copyfile(folder / (TRACKED if ok else KINEMATIC), folder / MOTION)
-    paths = {"kinematic": folder / KINEMATIC, "motion": folder / MOTION}
-    if tracked is not None:
-        paths["tracked"] = folder / TRACKED
-    with _stage(report, "exports", say):
-        from freemotion.motion.export_bvh import export_bvh
-        from freemotion.motion.export_humanml3d import export_humanml3d
-        from freemotion.motion.export_smpl import export_smpl
-        from freemotion.motion.metrics import plausibility
-
-        paths["bvh"] = export_bvh(motion, folder / OUTPUTS["bvh"])
-        paths["humanml3d"] = export_humanml3d(motion, folder / OUTPUTS["humanml3d"])
-        paths["smpl"] = export_smpl(motion, folder / OUTPUTS["smpl"])
-        report["plausibility"] = {"kinematic": plausibility(kinematic)}
-        if tracked is not None:
-            report["plausibility"]["tracked"] = plausibility(tracked)
-    if preview:
-        with _stage(report, "preview", say):
-            from freemotion.motion.video import export_video
-            from freemotion.render import Renderer
-
-            paths["preview"] = export_video(
-                motion, folder / OUTPUTS["preview"], width=384, height=384, progress=False,
-                renderer=lambda w, h: Renderer(w, h, parts=parts))
-    with _stage(report, "viewer", say):
-        from freemotion.viewer import write_viewer
-
-        clips = {"kinematic": kinematic}
-        if tracked is not None:
-            clips["tracked"] = tracked
-        paths["viewer"] = write_viewer(folder / OUTPUTS["viewer"], clips=clips, parts=parts,
-                                       keyframes=_keyframe_infos(run, parts), title=text)
-    report["outputs"] = {k: p.name for k, p in paths.items()}
-    (folder / REPORT).write_text(json.dumps(report, indent=2, default=float))
-    paths["report"] = folder / REPORT
-    return Result(folder, text, kinematic, tracked, report, paths)
+    run = stages.keyframes(ctx, stages.KeyframeRequest(
+        text, llm=llm, max_keyframes=max_keyframes, commands_per_part=commands_per_part,
+        seed=seed, temperature=temperature, ablation=ablation, task=task, no_cache=no_cache),
+        parts)
+    kinematic = stages.interpolate(ctx, run, fps)
+    tracked = stages.track(ctx, kinematic, scene_obj, tracker_name, options)
+    paths = stages.export(ctx, kinematic, tracked)
+    paths.update(stages.view(ctx, run, kinematic, tracked, parts, preview=preview))
+    report.outputs = {k: p.name for k, p in paths.items()}
+    paths["report"] = folder.write_report(report)
+    return Result(folder.path, text, kinematic, tracked, report, paths)
 
 
 def load(directory: str | Path) -> Result:
     """Read a run folder written by :func:`generate` back."""
-    folder = Path(directory)
-    if not (folder / KINEMATIC).exists():
-        raise PipelineError(f"{folder} is not a finished FreeMotion run (no {KINEMATIC}); "
+    folder = RunFolder(Path(directory))
+    if not folder.exists(KINEMATIC):
+        raise PipelineError(f"{folder.path} is not a finished FreeMotion run (no {KINEMATIC}); "
                             "resume it with generate(..., resume=True)")
-    report = json.loads((folder / REPORT).read_text()) if (folder / REPORT).exists() else {}
     kinematic = Clip.load(folder / KINEMATIC)
+    report = folder.read_report() or RunReport(str(kinematic.meta.get("instruction", "")))
     tracked = None
-    if (folder / TRACKING).exists() and (folder / TRACKED).exists():
+    if folder.exists(TRACKING) and folder.exists(TRACKED):
         tracked = Clip.load(folder / TRACKED)
-    paths = {k: folder / v for k, v in report.get("outputs", {}).items()}
-    return Result(folder, report.get("instruction", kinematic.meta.get("instruction", "")),
-                  kinematic, tracked, report, paths)
+    paths = {k: folder / v for k, v in report.outputs.items()}
+    return Result(folder.path, report.instruction, kinematic, tracked, report, paths)

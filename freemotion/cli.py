@@ -74,7 +74,7 @@ def generate(
     from rich.console import Console
 
     from freemotion.api import generate as run_pipeline
-    from freemotion.progress import PipelineProgress
+    from freemotion.progress import PipelineProgress, summary_lines
 
     console = Console(stderr=True)
     folder = resume or out
@@ -121,22 +121,10 @@ def generate(
             console.print(f"What was finished is saved; continue with --resume {folder}")
         raise typer.Exit(1)
     if as_json:
-        typer.echo(json.dumps(result.report, indent=2, default=float))
+        typer.echo(json.dumps(result.report.to_dict(), indent=2, default=float))
         return
-    if "notice" in result.report:
-        console.print(f"[yellow]note:[/yellow] {result.report['notice']}")
-    tr = result.report.get("tracking", {})
-    console.print(f"[bold]Done:[/bold] {result.directory.resolve()}")
-    if tr.get("tracker") not in (None, "none"):
-        console.print(f"tracking ({tr['tracker']}): success={tr.get('success')}, "
-                      f"MPJPE {tr.get('mpjpe_mm', float('nan')):.0f} mm")
-    source = result.report.get("motion_source", "")
-    if source.startswith("kinematic (tracking failed"):
-        console.print(f"[yellow]warning:[/yellow] motion.npz and the exports hold the {source}; "
-                      "the simulated attempt is in motion_tracked.npz and in the viewer.")
-    viewer = result.paths.get("viewer")
-    if viewer:
-        console.print(f"Open the viewer: {viewer.resolve().as_uri()}")
+    for line in summary_lines(result):
+        console.print(line)
 
 
 def _register_all() -> None:

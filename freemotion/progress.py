@@ -1,67 +1,186 @@
-"""The live progress display of ``freemotion generate`` and the mapping of errors to messages."""
+"""Progress of a run as structured events, the live display of ``freemotion generate``, what it
+prints when a run ends, and the mapping of errors to messages.
+
+The pipeline's stages and the agents report what they are doing as :class:`ProgressEvent`
+values (stage, kind, keyframe, body part, command number, text); a display reads the fields,
+never the wording. ``str(event)`` is a short line for logs and progress bars.
+
+This module imports nothing of FreeMotion at import time (the agents use it), and ``rich`` only
+when a display is made.
+"""
 
 from __future__ import annotations
 
-import re
+from collections.abc import Callable
+from dataclasses import dataclass
+from enum import Enum
+from typing import TYPE_CHECKING, Any
 
-from rich.console import Console
-from rich.live import Live
-from rich.table import Table
+if TYPE_CHECKING:  # pragma: no cover
+    from rich.console import Console
+    from rich.live import Live
+    from rich.table import Table
+
+    from freemotion.api import Result
+
+
+class ProgressKind(str, Enum):
+    """What a :class:`ProgressEvent` tells."""
+
+    #: A stage begins (``stage`` names it).
+    STAGE = "stage"
+    #: The designer is asked for keyframe ``keyframe``.
+    DESIGNER = "designer"
+    #: The designer described keyframe ``keyframe``; ``text`` is its general description.
+    DESIGNED = "designed"
+    #: The animator starts on body part ``part`` of keyframe ``keyframe``.
+    PART = "part"
+    #: Command number ``command`` (1-based, failed ones included) of ``part`` was answered;
+    #: ``text`` is the command as run, or the error.
+    COMMAND = "command"
+    #: The tracker finished control window ``done`` of ``total``.
+    WINDOWS = "windows"
+
+
+@dataclass(frozen=True)
+class ProgressEvent:
+    """One step of a run. Fields that do not apply to the ``kind`` are None (or empty)."""
+
+    stage: str
+    kind: ProgressKind
+    keyframe: int | None = None
+    part: str | None = None
+    command: int | None = None
+    done: int | None = None
+    total: int | None = None
+    text: str = ""
+
+    def __str__(self) -> str:
+        part = self.part.replace("_", " ") if self.part else ""
+        if self.kind is ProgressKind.STAGE:
+            return self.text
+        if self.kind is ProgressKind.DESIGNER:
+            return f"keyframe {self.keyframe}: designer"
+        if self.kind is ProgressKind.DESIGNED:
+            return f"keyframe {self.keyframe}: designer: {self.text}"
+        if self.kind is ProgressKind.PART:
+            return f"keyframe {self.keyframe}: {part}"
+        if self.kind is ProgressKind.COMMAND:
+            return f"keyframe {self.keyframe}: {part} command {self.command}: {self.text}"
+        return f"window {self.done} of {self.total}"
+
+
+#: A progress callback: told each :class:`ProgressEvent` as it happens.
+Progress = Callable[[ProgressEvent], None]
+
+
+def ignore(event: ProgressEvent) -> None:
+    """The progress callback that shows nothing."""
+
+
+@dataclass
+class DisplayState:
+    """What the live display shows; :meth:`apply` folds one event in."""
+
+    stage: str = "starting"
+    keyframe: int | None = None
+    part: str | None = None
+    commands: int | None = None
+    designer: str = ""
+    windows: tuple[int, int] | None = None
+
+    def apply(self, event: ProgressEvent) -> None:
+        self.stage = event.stage
+        if event.keyframe is not None and event.keyframe != self.keyframe:
+            self.keyframe, self.part, self.commands = event.keyframe, None, None
+        if event.kind is ProgressKind.DESIGNED:
+            self.designer = event.text
+        elif event.kind is ProgressKind.PART:
+            self.part, self.commands = event.part, 0
+        elif event.kind is ProgressKind.COMMAND:
+            self.part, self.commands = event.part, event.command
+        elif event.kind is ProgressKind.WINDOWS and event.done is not None and \
+                event.total is not None:
+            self.windows = (event.done, event.total)
 
 
 class PipelineProgress:
-    """Stage, keyframe i of at most N, body part, command count, latest designer sentence.
-
-    ``update(stage, line)`` is the pipeline's progress callback; the agents' lines are parsed
-    for the keyframe, body part and command number they mention."""
+    """Stage, keyframe i of at most N, body part, command count, latest designer sentence and
+    the tracker's control windows; :meth:`update` is the pipeline's progress callback."""
 
     def __init__(self, console: Console, *, enabled: bool = True, max_keyframes: int = 16):
         self.console = console
         self.enabled = enabled
         self.max_keyframes = max_keyframes
-        self.state = {"stage": "starting", "keyframe": "-", "part": "-", "commands": "-",
-                      "designer": ""}
+        self.state = DisplayState()
         self._live: Live | None = None
 
     def __enter__(self) -> "PipelineProgress":
         if self.enabled:
+            from rich.live import Live
+
             self._live = Live(self._table(), console=self.console, refresh_per_second=8,
                               transient=True)
             self._live.__enter__()
         return self
 
-    def __exit__(self, *exc) -> None:
+    def __exit__(self, *exc: Any) -> None:
         if self._live is not None:
             self._live.__exit__(*exc)
 
     def _table(self) -> Table:
+        from rich.table import Table
+
+        s = self.state
         t = Table.grid(padding=(0, 1))
         t.add_column(style="bold cyan")
         t.add_column()
-        t.add_row("stage", self.state["stage"])
-        t.add_row("keyframe", f"{self.state['keyframe']} of at most {self.max_keyframes}")
-        t.add_row("body part", self.state["part"])
-        t.add_row("commands", self.state["commands"])
-        t.add_row("designer", self.state["designer"][:110])
+        t.add_row("stage", s.stage)
+        t.add_row("keyframe", f"{s.keyframe if s.keyframe is not None else '-'} of at most "
+                              f"{self.max_keyframes}")
+        t.add_row("body part", s.part.replace("_", " ") if s.part else "-")
+        t.add_row("commands", str(s.commands) if s.commands is not None else "-")
+        t.add_row("designer", s.designer[:110])
+        if s.windows is not None:
+            t.add_row("tracking", f"window {s.windows[0]} of {s.windows[1]}")
         return t
 
-    def update(self, stage: str, line: str) -> None:
-        self.state["stage"] = stage
-        if m := re.search(r"keyframe\s+(\d+)", line, re.I):
-            self.state["keyframe"] = m.group(1)
-        if m := re.search(r"\b(pelvis|left_leg|right_leg|torso|head|left_arm|right_arm)\b", line):
-            self.state["part"] = m.group(1)
-        if m := re.search(r"command\s*#?\s*(\d+)", line, re.I):
-            self.state["commands"] = m.group(1)
-        if m := re.search(r"designer[^:]*:\s*(.+)", line, re.I):
-            self.state["designer"] = m.group(1)
+    def update(self, event: ProgressEvent) -> None:
+        self.state.apply(event)
         if self._live is not None:
             self._live.update(self._table())
 
 
+def summary_lines(result: Result) -> list[str]:
+    """What ``freemotion generate`` prints after a run (rich markup): the notice, the folder,
+    the tracking outcome, a warning when the motion is the kinematic clip because tracking
+    failed, and the viewer's address."""
+    from freemotion.pipeline.report import MotionSource
+
+    report = result.report
+    lines = []
+    if report.notice:
+        lines.append(f"[yellow]note:[/yellow] {report.notice}")
+    lines.append(f"[bold]Done:[/bold] {result.directory.resolve()}")
+    tr = report.tracking
+    if tr is not None and tr.ran:
+        mpjpe = tr.mpjpe_mm if tr.mpjpe_mm is not None else float("nan")
+        lines.append(f"tracking ({tr.tracker}): success={tr.success}, MPJPE {mpjpe:.0f} mm")
+    if report.motion_source is MotionSource.TRACKING_FAILED:
+        lines.append(f"[yellow]warning:[/yellow] motion.npz and the exports hold the "
+                     f"{report.motion_source_text}; the simulated attempt is in "
+                     "motion_tracked.npz and in the viewer.")
+    viewer = result.paths.get("viewer")
+    if viewer:
+        lines.append(f"Open the viewer: {viewer.resolve().as_uri()}")
+    return lines
+
+
 def user_error(e: BaseException) -> str | None:
     """The message to show for an expected error, or None for a bug (re-raised)."""
+    from freemotion.errors import FreeMotionError
     from freemotion.llm.errors import LLMError
 
-    expected: tuple[type[BaseException], ...] = (LLMError, ValueError, RuntimeError, OSError)
+    expected: tuple[type[BaseException], ...] = (FreeMotionError, LLMError, ValueError,
+                                                 RuntimeError, OSError)
     return str(e) if isinstance(e, expected) else None

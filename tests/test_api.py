@@ -50,7 +50,7 @@ def test_resume_finished_run_asks_nothing(waved):
     again = freemotion.generate("a person waves", llm="builtin", out=waved.directory,
                                 tracker="sampling", resume=True, preview=False)
     assert (waved.directory / "transcript.jsonl").read_text().count("\n") == lines
-    assert again.report["agents"]["model_calls"] == calls
+    assert again.report.model_calls == calls
 
 
 def test_existing_folder_is_not_overwritten(waved):

@@ -21,9 +21,12 @@ from freemotion.agents.prompts import PromptTemplate
 from freemotion.agents.spec import PART_LABELS, KeyframeSpec
 from freemotion.commands import CommandError, Poser, format_command, parse_command, part_commands
 from freemotion.llm import Message
+from freemotion.progress import Progress, ProgressEvent, ProgressKind, ignore
 
 #: The paper's limit of adjustments per body part.
 DEFAULT_COMMANDS_PER_PART = 5
+#: The stage the agents' progress events belong to (the pipeline's keyframe stage).
+PROGRESS_STAGE = "keyframes"
 
 _BLOCK = re.compile(r"\[\s*start\s+of\s+(?:the\s+)?command\s*\](.*?)(?:\[\s*end\s+of\s+(?:the\s+)?"
                     r"command\s*\]|\Z)", re.IGNORECASE | re.DOTALL)
@@ -106,9 +109,11 @@ class SubAnimator:
             coordinates=coordinates)
 
     def run(self, caller: ModelCaller, poser: Poser, keyframe: int,
-            observe: Callable[[str, int], tuple[str, bytes | None, str | None]]) -> PartResult:
+            observe: Callable[[str, int], tuple[str, bytes | None, str | None]], *,
+            progress: Progress = ignore) -> PartResult:
         """Adjust the part. ``observe(part, turn)`` returns the current coordinates text, the
-        picture (PNG, or None) and its stored path."""
+        picture (PNG, or None) and its stored path; ``progress`` is told each command
+        (:attr:`~freemotion.progress.ProgressKind.COMMAND`, failed ones included)."""
         poser.camera_yaw_deg = 0.0
         result = PartResult(self.part)
         coords, png, path = observe(self.part, 0)
@@ -134,6 +139,8 @@ class SubAnimator:
                 caller.stats.command_errors += 1
                 caller.note("command_error", keyframe=keyframe, part=self.part, turn=used - 1,
                             text=got.command, error=str(e))
+                progress(ProgressEvent(PROGRESS_STAGE, ProgressKind.COMMAND, keyframe=keyframe,
+                                       part=self.part, command=used, text=f"error: {e}"))
                 if remaining == 0:
                     break
                 feedback = self.template.render("error", error=_sentence(str(e)),
@@ -144,6 +151,8 @@ class SubAnimator:
             result.commands.append(text)
             caller.note("command", keyframe=keyframe, part=self.part, turn=used - 1,
                         command=text, report=report.to_dict())
+            progress(ProgressEvent(PROGRESS_STAGE, ProgressKind.COMMAND, keyframe=keyframe,
+                                   part=self.part, command=used, text=text))
             if remaining == 0:
                 break
             coords, png, path = observe(self.part, used) if self.visual_feedback else (

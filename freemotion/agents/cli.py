@@ -7,9 +7,14 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import Optional
+from typing import TYPE_CHECKING, Optional
 
 import typer
+
+if TYPE_CHECKING:  # pragma: no cover
+    from rich.console import Console
+
+    from freemotion.progress import Progress, ProgressEvent
 
 
 def register(app: typer.Typer, *, bench_app: typer.Typer, eval_app: typer.Typer) -> None:
@@ -60,7 +65,7 @@ def register(app: typer.Typer, *, bench_app: typer.Typer, eval_app: typer.Typer)
         kwargs = dict(llm=llm, max_keyframes=max_keyframes, commands_per_part=commands_per_part,
                       temperature=temperature, ablation=ablation, image_size=image_size,
                       no_cache=no_cache,
-                      progress=None if as_json else (lambda line: err.print(f"[dim]{line}[/]")))
+                      progress=None if as_json else _progress_lines(err))
         try:
             if resume is not None:
                 runs = [generate_keyframes(text, out_dir=resume, resume=True, **kwargs)]
@@ -104,3 +109,16 @@ def register(app: typer.Typer, *, bench_app: typer.Typer, eval_app: typer.Typer)
                            f"{row['model_calls_per_keyframe']:5.1f} calls/kf  "
                            f"{row['seconds_per_keyframe']:.2f} s/kf")
             typer.echo(f"median {result['seconds_per_keyframe']:.2f} s per keyframe")
+
+
+def _progress_lines(console: Console) -> Progress:
+    """A dim line per keyframe and body part (the commands' events are left to the pipeline's
+    live display); the text is escaped, so brackets in it are not taken for markup."""
+    from rich.markup import escape
+
+    from freemotion.progress import ProgressKind
+
+    def say(event: ProgressEvent) -> None:
+        if event.kind in (ProgressKind.DESIGNER, ProgressKind.PART):
+            console.print(f"[dim]{escape(str(event))}[/]")
+    return say

@@ -12,14 +12,13 @@ from __future__ import annotations
 
 import json
 import time
-from collections.abc import Callable
 from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from freemotion.agents.animator import DEFAULT_COMMANDS_PER_PART, SubAnimator
+from freemotion.agents.animator import DEFAULT_COMMANDS_PER_PART, PROGRESS_STAGE, SubAnimator
 from freemotion.agents.caller import ModelCaller, RunStats
 from freemotion.agents.coordinates import format_joint_coordinates
 from freemotion.agents.designer import INITIAL_DESCRIPTION, KeyframeDesigner, Turn
@@ -33,6 +32,7 @@ from freemotion.body.pose import Pose
 from freemotion.body.skeleton import BODY_PART_ORDER
 from freemotion.commands import Poser
 from freemotion.llm import ChatModel, GenerationParams, create_model, resolve_config
+from freemotion.progress import Progress, ProgressEvent, ProgressKind, ignore
 from freemotion.render.renderer import encode_png
 
 #: The paper's upper limit on designed keyframes is not given; 16 covers two walk cycles.
@@ -246,7 +246,7 @@ def generate_keyframes(text: str, *, llm: ChatModel | str | None = None, out_dir
                        ablation: str | None = None, task: str | None = None,
                        image_size: int | None = None, resume: bool = False,
                        no_cache: bool = False, scene: ModelParts | None = None,
-                       progress: Callable[[str], None] | None = None) -> KeyframeRun:
+                       progress: Progress | None = None) -> KeyframeRun:
     """Design and animate the keyframes of ``text``; write them to ``out_dir``.
 
     Args:
@@ -263,7 +263,8 @@ def generate_keyframes(text: str, *, llm: ChatModel | str | None = None, out_dir
         resume: continue the interrupted run in ``out_dir`` (its settings are used).
         no_cache: neither read nor write the answer cache.
         scene: scene objects to render around the humanoid.
-        progress: called with a short line at each step.
+        progress: told a :class:`~freemotion.progress.ProgressEvent` at each step (the designer
+            asked and answered, each body part, each command).
 
     Unset settings of a ``replay:DIR`` run default to the replayed run's, so it asks the very
     same requests. Raises :class:`SessionError`, :class:`AgentError` or an ``LLMError``; the
@@ -271,7 +272,7 @@ def generate_keyframes(text: str, *, llm: ChatModel | str | None = None, out_dir
     """
     model, notice = _resolve_model(llm, no_cache)
     store = RunStore(out_dir)
-    say = progress or (lambda line: None)
+    say = progress or ignore
     state: dict[str, Any] | None = None
     if resume:
         if not store.exists(files.STATE):
@@ -306,7 +307,7 @@ def generate_samples(text: str, samples: int, *, out_dir: Path | str, seed: int 
 class _Session:
     def __init__(self, settings: KeyframeSettings, model: ChatModel, store: RunStore,
                  state: dict[str, Any] | None, scene: ModelParts | None,
-                 say: Callable[[str], None], notice: str | None):
+                 say: Progress, notice: str | None):
         self.settings = settings
         self.model = model
         self.store = store
@@ -401,7 +402,7 @@ class _Session:
                 if self.current is None:
                     poser.pose = self.keyframes[-1].pose.copy()
                     poser.camera_yaw_deg = 0.0
-                    self.say(f"keyframe {k}: designer")
+                    self.say(ProgressEvent(PROGRESS_STAGE, ProgressKind.DESIGNER, keyframe=k))
                     coords = observer.coordinates()
                     png = observer.picture()
                     path = self.store.save_image(f"kf{k:02d}_designer", png)
@@ -413,6 +414,8 @@ class _Session:
                         self.stop_reason = "done"
                         self._save(observer)
                         break
+                    self.say(ProgressEvent(PROGRESS_STAGE, ProgressKind.DESIGNED, keyframe=k,
+                                           text=answer.general))
                     self.current = {"index": k, "spec": answer.to_dict(), "parts_done": [],
                                     "pose_exact": _exact(poser.pose)}
                     self._save(observer, outputs=False)
@@ -421,11 +424,12 @@ class _Session:
                 for part in BODY_PART_ORDER:
                     if part in self.current["parts_done"]:
                         continue
-                    self.say(f"keyframe {k}: {part.replace('_', ' ')}")
+                    self.say(ProgressEvent(PROGRESS_STAGE, ProgressKind.PART, keyframe=k,
+                                           part=part))
                     sub = SubAnimator(animator_template, part, spec,
                                       max_commands=s.commands_per_part,
                                       visual_feedback=s.visual_feedback, body_parts=s.body_parts)
-                    sub.run(self.caller, poser, k, observer)
+                    sub.run(self.caller, poser, k, observer, progress=self.say)
                     self.current["parts_done"].append(part)
                     self.current["pose_exact"] = _exact(poser.pose)
                     self._save(observer, outputs=False)

@@ -23,6 +23,8 @@ from pathlib import Path
 
 import numpy as np
 
+from freemotion.pipeline.run_folder import REPORT, RunFolder
+
 PREVIEW = "preview.mp4"
 VIDEO_PX = 320
 
@@ -34,7 +36,7 @@ class CompareError(ValueError):
 def finished_cases(task_dir: Path) -> dict[str, Path]:
     """Case name → run folder, for every sub-folder that holds a finished run."""
     return {p.name: p for p in sorted(task_dir.iterdir())
-            if p.is_dir() and (p / "report.json").exists() and (p / "motion.npz").exists()}
+            if p.is_dir() and (p / REPORT).exists() and (p / "motion.npz").exists()}
 
 
 def ensure_video(run: Path, size: int = VIDEO_PX) -> Path:
@@ -44,11 +46,10 @@ def ensure_video(run: Path, size: int = VIDEO_PX) -> Path:
             return run / name
     from freemotion.motion.clip import Clip
     from freemotion.motion.video import export_video
-    from freemotion.physics.scene import Scene
     from freemotion.render import Renderer
 
-    report = json.loads((run / "report.json").read_text())
-    parts = Scene.from_dict(report["scene"]).parts() if report.get("scene") else None
+    report = RunFolder(run).read_report()
+    parts = report.scene_parts() if report is not None else None
     return export_video(Clip.load(run / "motion.npz"), run / PREVIEW, width=size, height=size,
                         progress=False, renderer=lambda w, h: Renderer(w, h, parts=parts))
 
@@ -180,7 +181,8 @@ def compare_runs(dir_a: str | Path, dir_b: str | Path, out: str | Path, *,
         if progress:
             progress(name)
         va, vb = ensure_video(a[name]), ensure_video(b[name])
-        prompt = json.loads((a[name] / "report.json").read_text()).get("instruction", name)
+        report = RunFolder(a[name]).read_report()
+        prompt = report.instruction if report is not None else name
         first = ["A", "B"] if rng.random() < 0.5 else ["B", "A"]
         order[name] = first
         src = {"A": va, "B": vb}

@@ -22,9 +22,14 @@ import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from freemotion.tasks.cases import Case
+
+if TYPE_CHECKING:  # pragma: no cover
+    from freemotion.motion.clip import Clip
+    from freemotion.pipeline.report import RunReport
+    from freemotion.progress import Progress
 
 CASE_FILE = "case.json"
 ERROR_FILE = "error.txt"
@@ -33,7 +38,8 @@ BUILTIN_IMAGE_SIZE = 96
 #: The plausibility metrics kept in the tables, per clip.
 PLAUSIBILITY_KEYS = ("penetration_mm", "float_mm", "skating_mm", "skating_ratio")
 
-Evaluate = Callable[[Case, Path, dict], dict]
+#: ``evaluate(case, folder, report)``: a task's metrics of a finished run (a JSON-ready dict).
+Evaluate = Callable[[Case, Path, "RunReport"], dict]
 
 
 @dataclass(frozen=True)
@@ -71,38 +77,42 @@ def read_row(folder: Path) -> dict | None:
     return json.loads(p.read_text()) if p.exists() else None
 
 
-def _plausibility(report: dict) -> dict:
+def _plausibility(report: RunReport) -> dict:
     out = {}
-    for clip, values in report.get("plausibility", {}).items():
+    clips = report.plausibility.clips() if report.plausibility is not None else {}
+    for clip, values in clips.items():
         out[clip] = {k: float(values[k]) for k in PLAUSIBILITY_KEYS if k in values}
     return out
 
 
-def result_summary(folder: Path, report: dict) -> dict:
+def result_summary(folder: Path, report: RunReport) -> dict:
     """Keyframes, duration, tracking and plausibility of a finished run folder."""
     from freemotion.motion.clip import Clip
 
     kin = Clip.load(folder / "motion_kinematic.npz")
-    tr = report.get("tracking", {})
+    tr = report.tracking
+    tracking = {}
+    if tr is not None and tr.ran:  # without tracking the row keeps no tracking numbers
+        tracking = {"success": tr.success, "mpjpe_mm": tr.mpjpe_mm,
+                    "failed_frame": tr.failed_frame, "reason": tr.reason}
     keyframes = json.loads((folder / "keyframes.json").read_text()).get("keyframes", [])
     return {
         "keyframes": max(0, len(keyframes) - 1),
         "duration_s": round(kin.num_frames / kin.fps, 3),
-        "tracker": tr.get("tracker"),
-        "tracking": {k: tr.get(k) for k in ("success", "mpjpe_mm", "failed_frame", "reason")
-                     if k in tr},
-        "motion_source": report.get("motion_source"),
+        "tracker": tr.tracker if tr is not None else None,
+        "tracking": tracking,
+        "motion_source": report.motion_source_text,
         "plausibility": _plausibility(report),
-        "model_calls": report.get("agents", {}).get("model_calls"),
+        "model_calls": report.model_calls,
     }
 
 
-def evaluated_clip(folder: Path, report: dict):
+def evaluated_clip(folder: Path, report: RunReport) -> tuple[Clip, str]:
     """The clip a task's metric is computed on and its name: the tracked clip when a tracker
     ran (``motion_tracked.npz``, up to its failure when it failed), else the kinematic one."""
     from freemotion.motion.clip import Clip
 
-    if report.get("tracking", {}).get("tracker") not in (None, "none") and \
+    if report.tracking is not None and report.tracking.ran and \
             (folder / "motion_tracked.npz").exists():
         return Clip.load(folder / "motion_tracked.npz"), "tracked"
     return Clip.load(folder / "motion_kinematic.npz"), "kinematic"
@@ -135,10 +145,9 @@ def run_case(case: Case, folder: Path, settings: RunSettings, *, spec: str, buil
         size = settings.image_size or (BUILTIN_IMAGE_SIZE if builtin else None)
         started = (folder / "state.json").exists()
         if size is not None:
-            kf = folder / "keyframes.json"
-            done = kf.exists() and json.loads(kf.read_text()).get("stop_reason") not in (
-                None, "", "running")  # "running": the checkpoint of an interrupted stage
-            if not done:
+            from freemotion.pipeline.run_folder import RunFolder
+
+            if not RunFolder(folder).keyframes_done():
                 from freemotion.agents import generate_keyframes
 
                 generate_keyframes(case.instruction, llm=spec, out_dir=folder,
@@ -146,8 +155,7 @@ def run_case(case: Case, folder: Path, settings: RunSettings, *, spec: str, buil
                                    temperature=settings.temperature, ablation=settings.ablation,
                                    task=case.task, image_size=size, resume=started,
                                    no_cache=settings.no_cache, scene=scene.parts(),
-                                   progress=(lambda line: say("keyframes", line)) if say
-                                   else None)
+                                   progress=_text_progress(say))
         with warnings.catch_warnings():  # e.g. scipy's gimbal-lock notes of the BVH export
             warnings.simplefilter("ignore", UserWarning)
             result = generate(case.instruction, llm=spec, scene=scene, out=folder,
@@ -155,7 +163,7 @@ def run_case(case: Case, folder: Path, settings: RunSettings, *, spec: str, buil
                               max_keyframes=case.max_keyframes, seed=case.seed,
                               temperature=settings.temperature, ablation=settings.ablation,
                               task=case.task, preview=settings.preview,
-                              no_cache=settings.no_cache, progress=say)
+                              no_cache=settings.no_cache, progress=_text_progress(say))
         row.update(status="done", **result_summary(folder, result.report))
         if evaluate is not None:
             row["evaluation"] = evaluate(case, folder, result.report)
@@ -167,6 +175,13 @@ def run_case(case: Case, folder: Path, settings: RunSettings, *, spec: str, buil
     row["wall_s"] = round(time.perf_counter() - t0, 2)
     _write_json(folder / CASE_FILE, row)
     return row
+
+
+def _text_progress(say: Callable[[str, str], None] | None) -> Progress | None:
+    """The pipeline's progress events as ``say(stage, line)`` calls (the case progress bar)."""
+    if say is None:
+        return None
+    return lambda event: say(event.stage, str(event))
 
 
 class CaseProgress:

@@ -11,7 +11,7 @@ from __future__ import annotations
 import json
 import time
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from freemotion.tasks import hsi, stepping
 from freemotion.tasks.cases import TASKS, Case, TaskError, select
@@ -20,6 +20,9 @@ from freemotion.tasks.runner import (RunSettings, evaluated_clip, read_row, reso
                                      run_case, run_cases, CaseProgress)
 from freemotion.tasks.synthesis import style_cases, synthesis_cases
 from freemotion.tasks.tables import TABLES
+
+if TYPE_CHECKING:  # pragma: no cover
+    from freemotion.pipeline.report import RunReport
 
 TABLE_JSON = "table.json"
 TABLE_MD = "table.md"
@@ -45,19 +48,19 @@ def _kinematic(folder: Path):
     return Clip.load(folder / "motion_kinematic.npz")
 
 
-def evaluate_hsi(case: Case, folder: Path, report: dict) -> dict:
+def evaluate_hsi(case: Case, folder: Path, report: RunReport) -> dict:
     """Contact metrics of a HSI trial (see :mod:`freemotion.tasks.metrics`)."""
     clip, which = evaluated_clip(folder, report)
     joint, target = case.meta["joint"], case.meta["target"]
     m = contact_metrics(clip, joint, target)
-    if which == "tracked" and not report.get("tracking", {}).get("success"):
+    if which == "tracked" and not (report.tracking is not None and report.tracking.success):
         m["success"] = False
         m["tracking_failed"] = True
     kin = contact_metrics(_kinematic(folder), joint, target)
     return {"clip": which, **m, "kinematic": {k: kin[k] for k in ("contact_error_m", "success")}}
 
 
-def evaluate_stepping(case: Case, folder: Path, report: dict) -> dict:
+def evaluate_stepping(case: Case, folder: Path, report: RunReport) -> dict:
     """Stones reached and falls of a stepping-stone run."""
     from freemotion.physics.scene import Scene
 
