@@ -118,3 +118,15 @@ def test_the_folder_reads_only_the_pipelines_report(tmp_path):
     (tmp_path / "report.json").write_text("{not json")
     with pytest.raises(PipelineError, match="report.json is not valid JSON"):
         folder.read_report()
+
+
+def test_pipeline_errors_share_the_project_root(tmp_path):
+    from freemotion.api import PipelineError as ApiPipelineError
+    from freemotion.errors import FreeMotionError
+
+    assert ApiPipelineError is PipelineError
+    (tmp_path / "run").mkdir()
+    (tmp_path / "run" / "other.txt").write_text("x")
+    with pytest.raises(FreeMotionError, match="already holds files; pass resume=True") as e:
+        RunFolder.open(tmp_path / "run", resume=False)
+    assert isinstance(e.value, RuntimeError) and e.value.exit_code == 1
