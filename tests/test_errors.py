@@ -18,7 +18,7 @@ from freemotion.errors import FreeMotionError, InputError, RunError
 
 #: Classes that another change is moving (``PipelineError`` goes with the pipeline stages). The
 #: check below is exact: once such a class derives from the root, its entry here must go.
-PENDING: set[str] = {"freemotion.api.PipelineError"}
+PENDING: set[str] = set()
 
 #: The exit code chosen for each class and the built-in base its callers rely on (None: none).
 EXPECTED: dict[str, tuple[int, type[BaseException] | None]] = {
