@@ -1,0 +1,113 @@
+"""The one clip loader: a FreeMotion clip (``.npz``) or a BVH file imported onto our skeleton.
+
+Every door that reads a clip from a file (``freemotion import``, ``export``, ``eval
+plausibility``, ``track``, ``train-tracker``, the benchmarks) goes through :func:`load_clip` (or
+:func:`import_bvh` where only BVH is allowed), so a bad file gives the same one-line
+:class:`ClipReadError` everywhere.
+"""
+
+from __future__ import annotations
+
+import zipfile
+from pathlib import Path
+
+from freemotion.errors import InputError
+from freemotion.motion.clip import Clip
+
+#: File suffixes :func:`load_clip` reads (anything else is tried as a ``.npz`` clip).
+CLIP_SUFFIXES = (".npz", ".bvh")
+#: What :func:`load_clip` accepts, as error messages say it.
+ALLOWED_CLIPS = "a .npz clip or a .bvh file"
+#: What :func:`import_bvh` accepts.
+ALLOWED_BVH = "a .bvh file"
+
+
+class ClipReadError(InputError):
+    """A clip file that cannot be read or imported (exit code 2). The message is one line: the
+    file, what was wrong, what is allowed; ``path``, ``reason`` and ``allowed`` keep the parts."""
+
+    def __init__(self, path: str | Path, reason: str, allowed: str = ALLOWED_CLIPS):
+        self.path = Path(path)
+        self.reason = reason
+        self.allowed = allowed
+        super().__init__(f"cannot read clip {path}: {reason} ({allowed})")
+
+
+def _reason(error: Exception, path: Path) -> str:
+    """The message of ``error`` on one line, without the file name the reader already put in
+    front of it (our message names the file once)."""
+    text = " ".join(str(error).split())
+    for prefix in (f"{path}: ", f"{path}:"):
+        if text.startswith(prefix):
+            text = text[len(prefix):]
+            break
+    return text.removeprefix("cannot read clip: ") or type(error).__name__
+
+
+def import_bvh(path: str | Path, *, fps: float | None = 20.0, scale: float | None = None,
+               up: str = "auto", keep_global: bool = False, name_map: str | None = None,
+               drop_tpose: bool | None = None) -> Clip:
+    """Read the BVH file ``path`` (whatever its suffix) and retarget it onto our skeleton with
+    :func:`freemotion.motion.retarget.retarget`, whose options these are: ``fps`` the output
+    frame rate (frames per second; None keeps the file's), ``scale`` metres per file unit (None:
+    our leg length over the file's), ``up`` the file's up axis (``"y"``, ``"z"``, ``"auto"``),
+    ``keep_global`` keeps the file's placement and heading, ``name_map`` a joint-name map (None:
+    detect), ``drop_tpose`` drops a T-pose first line (None: detect).
+
+    Raises :class:`ClipReadError` for a missing, unreadable or malformed file or a skeleton that
+    cannot be mapped."""
+    return _import_bvh(Path(path), ALLOWED_BVH, fps=fps, scale=scale, up=up,
+                       keep_global=keep_global, name_map=name_map, drop_tpose=drop_tpose)
+
+
+def load_clip(path: str | Path, *, fps: float | None = 20.0, scale: float | None = None,
+              up: str = "auto", keep_global: bool = False, name_map: str | None = None,
+              drop_tpose: bool | None = None) -> Clip:
+    """The clip in ``path``: a ``.bvh`` file is imported as :func:`import_bvh` does (the keyword
+    options are its options; ``fps`` is the frame rate of the import); any other file is read
+    as a FreeMotion clip (``freemotion.clip/1`` ``.npz``, :meth:`Clip.load`), which keeps its
+    own frame rate and ignores the options.
+
+    ``meta["name"]`` is set to the file stem when the clip has no name. Raises
+    :class:`ClipReadError` (one line: the file, what was wrong, what is allowed) for anything
+    that cannot be read."""
+    path = Path(path)
+    _check_file(path, ALLOWED_CLIPS)
+    if path.suffix.lower() == ".bvh":
+        clip = _import_bvh(path, ALLOWED_CLIPS, fps=fps, scale=scale, up=up,
+                           keep_global=keep_global, name_map=name_map, drop_tpose=drop_tpose)
+    else:
+        if not zipfile.is_zipfile(path):  # numpy would try it as a pickle and say so
+            raise ClipReadError(path, "not a .npz archive",
+                                ALLOWED_CLIPS)
+        try:
+            clip = Clip.load(path)
+        except (OSError, ValueError) as e:  # ClipError is a ValueError
+            raise ClipReadError(path, _reason(e, path), ALLOWED_CLIPS) from None
+    if not clip.meta.get("name"):
+        clip.meta["name"] = path.stem
+    return clip
+
+
+def _check_file(path: Path, allowed: str) -> None:
+    if path.is_dir():
+        raise ClipReadError(path, "a folder, not a file", allowed)
+    if not path.exists():
+        raise ClipReadError(path, "no such file", allowed)
+
+
+def _import_bvh(path: Path, allowed: str, *, fps: float | None, scale: float | None, up: str,
+                keep_global: bool, name_map: str | None, drop_tpose: bool | None) -> Clip:
+    from freemotion.motion.bvh import read_bvh
+    from freemotion.motion.retarget import retarget
+
+    _check_file(path, allowed)
+    try:
+        return retarget(read_bvh(path), scale=scale, up=up, fps=fps, keep_global=keep_global,
+                        drop_tpose=drop_tpose, name_map=name_map)
+    except (OSError, ValueError) as e:  # BvhError, RetargetError and ClipError are ValueErrors
+        raise ClipReadError(path, _reason(e, path), allowed) from None
+
+
+__all__ = ["ALLOWED_BVH", "ALLOWED_CLIPS", "CLIP_SUFFIXES", "ClipReadError", "import_bvh",
+           "load_clip"]

@@ -1,0 +1,81 @@
+"""The one clip loader: .npz clips and .bvh imports, and one error type for every bad file."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from freemotion.errors import InputError
+from freemotion.motion.clip import Clip
+from freemotion.motion.io import ClipReadError, import_bvh, load_clip
+
+from .conftest import CMU_FILES
+
+
+def _clip(name: str = "") -> Clip:
+    t = 5
+    return Clip(20.0, np.tile([0.0, 0.0, 0.9], (t, 1)), np.tile([1.0, 0, 0, 0], (t, 1)),
+                np.zeros((t, 23, 3)), {"name": name} if name else {})
+
+
+def test_npz_round_trip_keeps_its_name_and_names_the_nameless(tmp_path):
+    _clip("walk").save(tmp_path / "a.npz")
+    _clip().save(tmp_path / "b.npz")
+    a, b = load_clip(tmp_path / "a.npz"), load_clip(tmp_path / "b.npz", fps=30.0)
+    assert a.meta["name"] == "walk" and b.meta["name"] == "b"
+    assert b.fps == 20.0 and b.num_frames == 5  # a .npz clip keeps its own frame rate
+
+
+def test_bvh_is_imported_like_the_motion_package_does():
+    from freemotion.motion.bvh import read_bvh
+    from freemotion.motion.retarget import retarget
+
+    src = next((f for f in CMU_FILES if f.stem == "02_02"), None)
+    if src is None:
+        pytest.skip("the shared CMU clips are not available")
+    clip = load_clip(src)
+    ref = retarget(read_bvh(src))
+    assert clip.meta["name"] == "02_02" and clip.fps == 20.0
+    np.testing.assert_array_equal(clip.angles, ref.angles)
+    np.testing.assert_array_equal(clip.root_pos, ref.root_pos)
+    slow = load_clip(src, fps=10.0, keep_global=True)
+    assert slow.fps == 10.0 and slow.num_frames < clip.num_frames
+    assert not np.allclose(slow.root_pos[0, :2], 0.0)  # the file's placement is kept
+    assert import_bvh(src, fps=None).fps == pytest.approx(ref.meta["source_fps"])
+
+
+@pytest.mark.parametrize("name, content, reason", [
+    ("bad.bvh", b"HIERARCHY\nROOT Hips\n{\n", "line 3"),
+    ("bad.npz", b"not a zip", "not a .npz archive"),
+    ("noclip.npz", None, "not a FreeMotion clip"),
+    ("missing.npz", ..., "no such file"),
+    ("missing.bvh", ..., "no such file"),
+    ("clip.txt", b"just text", "not a .npz archive"),
+])
+def test_every_bad_file_raises_one_input_error_on_one_line(tmp_path, name, content, reason):
+    path = tmp_path / name
+    if content is None:
+        np.savez(path, a=np.zeros(3))
+    elif content is not ...:
+        path.write_bytes(content)
+    with pytest.raises(ClipReadError) as info:
+        load_clip(path)
+    e = info.value
+    assert isinstance(e, InputError) and isinstance(e, ValueError) and e.exit_code == 2
+    text = str(e)
+    assert "\n" not in text and text.count(str(path)) == 1
+    assert text.startswith(f"cannot read clip {path}: ") and reason in text
+    assert text.endswith("(a .npz clip or a .bvh file)")
+
+
+def test_a_folder_is_not_a_clip(tmp_path):
+    with pytest.raises(ClipReadError, match="a folder, not a file"):
+        load_clip(tmp_path)
+
+
+def test_import_bvh_reads_any_suffix_as_bvh_and_says_only_bvh_is_allowed(tmp_path):
+    path = tmp_path / "motion.npz"
+    _clip().save(path)
+    with pytest.raises(ClipReadError) as info:
+        import_bvh(path)
+    assert "HIERARCHY" in str(info.value) and str(info.value).endswith("(a .bvh file)")
