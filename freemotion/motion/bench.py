@@ -8,9 +8,8 @@ from pathlib import Path
 
 import numpy as np
 
-from freemotion.motion.bvh import read_bvh
+from freemotion.motion.io import load_clip
 from freemotion.motion.metrics import lowest_points, plausibility
-from freemotion.motion.retarget import retarget
 from freemotion.paths import cmu_dir
 
 DEFAULT_FOLDER = cmu_dir()
@@ -24,7 +23,7 @@ def bench_cmu(folder: str | Path = DEFAULT_FOLDER) -> dict:
     rows: dict[str, dict] = {}
     for f in files:
         t0 = time.perf_counter()
-        clip = retarget(read_bvh(f))
+        clip = load_clip(f)
         import_s = time.perf_counter() - t0
         h = lowest_points(clip)
         speed = np.linalg.norm(np.diff(clip.root_pos[:, :2], axis=0), axis=1) * clip.fps

@@ -10,15 +10,9 @@ from pathlib import Path
 import typer
 from rich.console import Console
 from rich.table import Table
+
+from freemotion.motion.io import ExportFormat
 from freemotion.paths import cmu_dir
-
-
-class ExportFormat(str, Enum):
-    bvh = "bvh"
-    humanml3d = "humanml3d"
-    smpl = "smpl"
-    mp4 = "mp4"
-    gif = "gif"
 
 
 class Names(str, Enum):
@@ -37,17 +31,6 @@ def _fail(message: str) -> None:
     raise typer.Exit(code=2)
 
 
-def load_clip(path: Path, fps: float | None = 20.0):
-    """A clip from ``.npz`` (FreeMotion clip) or ``.bvh`` (imported with the defaults)."""
-    from freemotion.motion.bvh import read_bvh
-    from freemotion.motion.clip import Clip
-    from freemotion.motion.retarget import retarget
-
-    if path.suffix.lower() == ".bvh":
-        return retarget(read_bvh(path), fps=fps)
-    return Clip.load(path)
-
-
 def register(app: typer.Typer, *, bench_app: typer.Typer, eval_app: typer.Typer) -> None:
     @app.command("import")
     def import_cmd(
@@ -64,13 +47,12 @@ def register(app: typer.Typer, *, bench_app: typer.Typer, eval_app: typer.Typer)
         as_json: bool = typer.Option(False, "--json", help="Print a JSON summary."),
     ) -> None:
         """Import a BVH file onto our skeleton and save it as a clip."""
-        from freemotion.motion.bvh import BvhError, read_bvh
-        from freemotion.motion.retarget import RetargetError, retarget
+        from freemotion.motion.io import ClipReadError, import_bvh
 
         try:
-            clip = retarget(read_bvh(file), scale=scale, up=up.value, fps=fps,
-                            keep_global=keep_global, name_map=name_map)
-        except (BvhError, RetargetError) as e:
+            clip = import_bvh(file, scale=scale, up=up.value, fps=fps, keep_global=keep_global,
+                              name_map=name_map)
+        except ClipReadError as e:
             _fail(str(e))
         clip.save(out)
         summary = {"out": str(out), "frames": clip.num_frames, "fps": clip.fps,
@@ -94,31 +76,14 @@ def register(app: typer.Typer, *, bench_app: typer.Typer, eval_app: typer.Typer)
         max_frames: int | None = typer.Option(None, help="Video: only the first frames."),
     ) -> None:
         """Export a clip as BVH, HumanML3D joints, SMPL-style npz or a video."""
-        from freemotion.motion.bvh import BvhError
-        from freemotion.motion.clip import ClipError
+        from freemotion.motion.io import ClipReadError, export_clip, load_clip
 
         try:
             clip = load_clip(clip_path)
-        except (ClipError, BvhError, ValueError) as e:
+        except ClipReadError as e:
             _fail(str(e))
-        if fmt is ExportFormat.bvh:
-            from freemotion.motion.export_bvh import export_bvh
-
-            written = export_bvh(clip, out, names.value)
-        elif fmt is ExportFormat.humanml3d:
-            from freemotion.motion.export_humanml3d import export_humanml3d
-
-            written = export_humanml3d(clip, out)
-        elif fmt is ExportFormat.smpl:
-            from freemotion.motion.export_smpl import export_smpl
-
-            written = export_smpl(clip, out)
-        else:
-            from freemotion.motion.video import export_video
-
-            target = out if fmt is ExportFormat.mp4 else out.with_suffix(".gif")
-            written = export_video(clip, target, fps=fps, width=width, height=height,
-                                   max_frames=max_frames)
+        written = export_clip(clip, fmt, out, names=names.value, fps=fps, width=width,
+                              height=height, max_frames=max_frames)
         Console().print(f"wrote {written}")
 
     @eval_app.command("plausibility")
@@ -127,13 +92,12 @@ def register(app: typer.Typer, *, bench_app: typer.Typer, eval_app: typer.Typer)
         as_json: bool = typer.Option(False, "--json", help="Print one JSON object."),
     ) -> None:
         """Ground penetration, floating, foot skating, jitter (docs/metrics.md)."""
-        from freemotion.motion.bvh import BvhError
-        from freemotion.motion.clip import ClipError
+        from freemotion.motion.io import ClipReadError, load_clip
         from freemotion.motion.metrics import plausibility
 
         try:
             result = plausibility(load_clip(clip_path))
-        except (ClipError, BvhError, ValueError) as e:
+        except ClipReadError as e:
             _fail(str(e))
         if as_json:
             typer.echo(json.dumps(result))

@@ -1,18 +1,24 @@
-"""The one clip loader: a FreeMotion clip (``.npz``) or a BVH file imported onto our skeleton.
+"""Clip files in and out: the one clip loader and the one export switch.
 
 Every door that reads a clip from a file (``freemotion import``, ``export``, ``eval
-plausibility``, ``track``, ``train-tracker``, the benchmarks) goes through :func:`load_clip` (or
-:func:`import_bvh` where only BVH is allowed), so a bad file gives the same one-line
-:class:`ClipReadError` everywhere.
+plausibility``, ``track``, ``train-tracker``, the benchmarks) goes through :func:`load_clip` (a
+FreeMotion ``.npz`` clip or a BVH file imported onto our skeleton) or, where only BVH is allowed,
+:func:`import_bvh`; so a bad file gives the same one-line :class:`ClipReadError` everywhere.
+:func:`export_clip` writes a clip in any of the :class:`ExportFormat` formats.
 """
 
 from __future__ import annotations
 
 import zipfile
+from enum import Enum
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from freemotion.errors import InputError
 from freemotion.motion.clip import Clip
+
+if TYPE_CHECKING:
+    from freemotion.motion.export_bvh import NameStyle
 
 #: File suffixes :func:`load_clip` reads (anything else is tried as a ``.npz`` clip).
 CLIP_SUFFIXES = (".npz", ".bvh")
@@ -109,5 +115,47 @@ def _import_bvh(path: Path, allowed: str, *, fps: float | None, scale: float | N
         raise ClipReadError(path, _reason(e, path), allowed) from None
 
 
-__all__ = ["ALLOWED_BVH", "ALLOWED_CLIPS", "CLIP_SUFFIXES", "ClipReadError", "import_bvh",
-           "load_clip"]
+class ExportFormat(str, Enum):
+    """What :func:`export_clip` writes."""
+
+    bvh = "bvh"
+    humanml3d = "humanml3d"
+    smpl = "smpl"
+    mp4 = "mp4"
+    gif = "gif"
+
+
+def export_clip(clip: Clip, fmt: ExportFormat | str, out: str | Path, *, names: NameStyle = "ours",
+                fps: float | None = None, width: int = 512, height: int = 512,
+                max_frames: int | None = None) -> Path:
+    """Write ``clip`` to ``out`` as ``fmt``: BVH (``names``: joint names ``"ours"`` or
+    ``"mixamo"``), HumanML3D joints (``.npy``), SMPL-style ``.npz``, or a video (``mp4``, or
+    ``gif`` written to ``out`` with suffix ``.gif``; ``fps`` frames per second, default the
+    clip's; ``width`` × ``height`` pixels; ``max_frames`` only the first frames). Returns the
+    path written."""
+    try:
+        fmt = ExportFormat(fmt)
+    except ValueError:
+        raise InputError(f"unknown export format {fmt!r}; formats: "
+                         f"{', '.join(f.value for f in ExportFormat)}") from None
+    if fmt is ExportFormat.bvh:
+        from freemotion.motion.export_bvh import export_bvh
+
+        return export_bvh(clip, out, names)
+    if fmt is ExportFormat.humanml3d:
+        from freemotion.motion.export_humanml3d import export_humanml3d
+
+        return export_humanml3d(clip, out)
+    if fmt is ExportFormat.smpl:
+        from freemotion.motion.export_smpl import export_smpl
+
+        return export_smpl(clip, out)
+    from freemotion.motion.video import export_video
+
+    target = Path(out) if fmt is ExportFormat.mp4 else Path(out).with_suffix(".gif")
+    return export_video(clip, target, fps=fps, width=width, height=height,
+                        max_frames=max_frames)
+
+
+__all__ = ["ALLOWED_BVH", "ALLOWED_CLIPS", "CLIP_SUFFIXES", "ClipReadError", "ExportFormat",
+           "export_clip", "import_bvh", "load_clip"]

@@ -62,17 +62,14 @@ def bench_sim(seconds: float = 5.0) -> dict:
 
 
 def load_cmu(name: str, max_seconds: float | None = None) -> Clip | None:
-    """A CMU clip retargeted to the skeleton (``freemotion.motion.bvh.read_bvh`` then
-    ``freemotion.motion.retarget.retarget``, 20 fps), cut to ``max_seconds``; None when
-    ``CMU_DIR`` has no such file."""
-    from freemotion.motion.bvh import read_bvh
-    from freemotion.motion.retarget import retarget
+    """A CMU clip retargeted to the skeleton (:func:`freemotion.motion.io.load_clip`, 20 fps),
+    cut to ``max_seconds``; None when ``CMU_DIR`` has no such file."""
+    from freemotion.motion.io import load_clip
 
     path = CMU_DIR / f"{name}.bvh"
     if not path.exists():
         return None
-    clip = retarget(read_bvh(path))
-    clip.meta.setdefault("name", name)
+    clip = load_clip(path)
     if max_seconds is not None:
         clip = clip.slice(0, int(max_seconds * clip.fps) + 1)
     return clip

@@ -79,3 +79,28 @@ def test_import_bvh_reads_any_suffix_as_bvh_and_says_only_bvh_is_allowed(tmp_pat
     with pytest.raises(ClipReadError) as info:
         import_bvh(path)
     assert "HIERARCHY" in str(info.value) and str(info.value).endswith("(a .bvh file)")
+
+
+def test_export_clip_writes_each_format_and_names_the_allowed_ones(tmp_path):
+    from freemotion.motion.io import ExportFormat, export_clip
+
+    clip = _clip()
+    assert export_clip(clip, "bvh", tmp_path / "a.bvh").read_text().startswith("HIERARCHY")
+    assert np.load(export_clip(clip, ExportFormat.humanml3d, tmp_path / "a.npy")).shape == (5, 22, 3)
+    with pytest.raises(InputError, match="unknown export format 'fbx'; formats: bvh, humanml3d"):
+        export_clip(clip, "fbx", tmp_path / "a.fbx")
+
+
+def test_cli_reports_a_bad_clip_in_one_line_with_exit_code_2(tmp_path):
+    from typer.testing import CliRunner
+
+    from freemotion.cli import app
+
+    bad = tmp_path / "bad.npz"
+    bad.write_bytes(b"not a zip")
+    for args in (["export", str(bad), "--format", "bvh", "--out", str(tmp_path / "o.bvh")],
+                 ["eval", "plausibility", str(bad)]):
+        r = CliRunner().invoke(app, args)
+        text = " ".join(r.output.split())  # rich wraps long lines at the terminal width
+        assert r.exit_code == 2
+        assert text.startswith("error: cannot read clip") and "not a .npz archive" in text

@@ -24,7 +24,7 @@ BENCH_SCENES = ("flat", "terrain", "stepping_stones")
 def bench_clips(cmu_dir: str | Path | None = None, max_clips: int | None = None) -> list:
     """(source, clip) pairs: CMU clips from ``cmu_dir`` (if it exists) and the synthetic ones."""
     from freemotion.tracking.synthetic import SYNTHETIC_CLIPS
-    from freemotion.tracking.learned.data import load_clip
+    from freemotion.motion.io import load_clip
 
     out = []
     if cmu_dir is not None and Path(cmu_dir).is_dir():

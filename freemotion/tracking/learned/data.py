@@ -16,15 +16,14 @@ from pathlib import Path
 import numpy as np
 
 from freemotion.motion.clip import Clip
+from freemotion.motion.io import CLIP_SUFFIXES
 from freemotion.physics.character import CONTROL_HZ
 from freemotion.physics.scene import Scene
 from freemotion.tracking.learned.features import pack_state, state_height_maps
 
-CLIP_SUFFIXES = (".npz", ".bvh")
-
-
 class TrackingDataError(ValueError):
-    """Clips that cannot be used for training (missing, unreadable, wrong kind)."""
+    """Clips that cannot be used for training (no such file or folder, not a clip file); an
+    unreadable clip raises :class:`freemotion.motion.io.ClipReadError`."""
 
 
 def control_rate(clip: Clip) -> Clip:
@@ -156,22 +155,3 @@ def find_clips(paths: list[str | Path]) -> list[Path]:
         else:
             raise TrackingDataError(f"no such clip file or folder: {p}")
     return out
-
-
-def load_clip(path: str | Path) -> Clip:
-    """A clip from ``.npz`` or ``.bvh`` (imported with the motion package's defaults, 20 fps)."""
-    path = Path(path)
-    try:
-        if path.suffix.lower() == ".bvh":
-            from freemotion.motion.bvh import read_bvh
-            from freemotion.motion.retarget import retarget
-
-            clip = retarget(read_bvh(path))
-        else:
-            clip = Clip.load(path)
-    except (OSError, ValueError) as e:
-        raise TrackingDataError(f"cannot read clip {path}: {e}") from None
-    clip.meta.setdefault("name", path.stem)
-    if not clip.meta.get("name"):
-        clip.meta["name"] = path.stem
-    return clip
