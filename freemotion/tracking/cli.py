@@ -9,48 +9,29 @@ from typing import Optional
 
 import typer
 from rich.console import Console
+from rich.progress import (BarColumn, MofNCompleteColumn, Progress, TaskID, TextColumn,
+                           TimeElapsedColumn, TimeRemainingColumn)
 
 err = Console(stderr=True)
+_COLUMNS = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
+            TimeElapsedColumn(), TimeRemainingColumn())
 
 
-def _load_clip(spec: str):
-    from freemotion.motion.clip import Clip, ClipError
+class _StageBars:
+    """Rich progress bars for :func:`~freemotion.tracking.run.track_to_folder`'s stages: a
+    bar per stage, the finished one removed."""
 
-    if spec.startswith("synthetic:"):
-        from freemotion.tracking.synthetic import SYNTHETIC_CLIPS
+    def __init__(self, bars: Progress):
+        self.bars = bars
+        self.stage: str | None = None
+        self.task: TaskID | None = None
 
-        name = spec.split(":", 1)[1]
-        if name not in SYNTHETIC_CLIPS:
-            raise typer.BadParameter(f"unknown synthetic clip {name!r}; choose from "
-                                     f"{', '.join(SYNTHETIC_CLIPS)}")
-        return SYNTHETIC_CLIPS[name]()
-    if spec.lower().endswith(".bvh"):
-        from freemotion.motion.bvh import read_bvh
-        from freemotion.motion.retarget import retarget
-
-        try:
-            clip = retarget(read_bvh(spec))
-        except (OSError, ValueError) as e:
-            raise typer.BadParameter(f"cannot import {spec}: {e}") from None
-        clip.meta.setdefault("name", Path(spec).stem)
-        return clip
-    try:
-        return Clip.load(spec)
-    except ClipError as e:
-        raise typer.BadParameter(str(e)) from None
-
-
-def _write_bvh(clip, path: Path) -> bool:
-    """Write a BVH with the motion package's exporter; False when it is not there."""
-    try:
-        from freemotion.motion.export_bvh import export_bvh
-    except ImportError:
-        try:
-            from freemotion.motion.bvh import write_bvh as export_bvh  # the brief's name
-        except ImportError:
-            return False
-    export_bvh(clip, path)
-    return True
+    def __call__(self, stage: str, done: int, total: int | None) -> None:
+        if stage != self.stage:
+            if self.task is not None:
+                self.bars.remove_task(self.task)
+            self.stage, self.task = stage, self.bars.add_task(stage, total=total)
+        self.bars.update(self.task, completed=done, total=total)
 
 
 def register(app: typer.Typer, *, bench_app: typer.Typer, eval_app: typer.Typer) -> None:
@@ -78,66 +59,28 @@ def register(app: typer.Typer, *, bench_app: typer.Typer, eval_app: typer.Typer)
     ) -> None:
         """Track a clip in the simulation; write motion.npz, motion.bvh, tracking.mp4 (reference
         left, simulation right) and metrics.json."""
-        from freemotion.tracking.metrics import clip_metrics
-        from freemotion.physics.scene import Scene, SceneError
-        from freemotion.tracking.registry import TrackerError, make_tracker, resolve_tracker
+        from freemotion.errors import InputError
+        from freemotion.physics.scene import SceneError
+        from freemotion.tracking.base import TrackerError
+        from freemotion.tracking.run import TrackOptions, track_to_folder
 
-        ref = _load_clip(clip)
+        options = TrackOptions(tracker=tracker, samples=samples, horizon=horizon, noise=noise,
+                               iterations=iterations, seed=seed, policy=policy, video=video,
+                               video_size=video_size)
         try:
-            sc = Scene.parse(scene)
-        except SceneError as e:
+            with Progress(*_COLUMNS, console=err, transient=True) as bars:
+                run = track_to_folder(clip, out, scene=scene, options=options,
+                                      progress=_StageBars(bars))
+        except (InputError, SceneError, TrackerError) as e:
             raise typer.BadParameter(str(e)) from None
-        opts = {k: v for k, v in dict(samples=samples, horizon=horizon, noise=noise,
-                                      iterations=iterations, seed=seed).items() if v is not None}
-        try:
-            name = resolve_tracker(tracker)
-            if name == "controlvae":
-                opts = {"policy": policy} if policy is not None else {}
-            elif name != "sampling":
-                opts = {}
-            trk = make_tracker(name, **opts)
-        except TrackerError as e:
-            raise typer.BadParameter(str(e)) from None
-        from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
-        from rich.progress import TimeElapsedColumn, TimeRemainingColumn
-
-        columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
-                   TimeElapsedColumn(), TimeRemainingColumn())
-        with Progress(*columns, console=err, transient=True) as prog:
-            task = prog.add_task(f"tracking {ref.duration:.1f} s ({tracker})", total=None)
-            res = trk.track(ref, sc, progress=lambda done, total: prog.update(
-                task, completed=done, total=total))
-        out.mkdir(parents=True, exist_ok=True)
-        res.clip.save(out / "motion.npz")
-        notes = []
-        if not _write_bvh(res.clip, out / "motion.bvh"):
-            notes.append("motion.bvh not written: the BVH exporter (freemotion.motion) is not "
-                         "available")
-        video_path = None
-        if video:
-            from freemotion.physics.video import export_side_by_side
-
-            n = ref.num_frames
-            with Progress(*columns, console=err, transient=True) as prog:
-                task = prog.add_task("rendering tracking.mp4", total=n)
-                video_path = export_side_by_side(ref, res.clip, out / "tracking.mp4",
-                                                 parts=sc.parts(), width=video_size,
-                                                 height=video_size,
-                                                 on_frame=lambda: prog.advance(task))
-        metrics = clip_metrics(ref, res.clip)
-        metrics.update(success=bool(res.success and metrics["success"]), tracker=tracker,
-                       reason=res.reason, wall_s=res.wall_s, motion_s=res.motion_s,
-                       wall_s_per_motion_s=res.wall_s_per_motion_s, scene=sc.to_dict(),
-                       video=video_path.name if video_path else None, notes=notes)
-        (out / "metrics.json").write_text(json.dumps(metrics, indent=2))
         if as_json:
-            typer.echo(json.dumps(metrics))
-        else:
-            for n in notes:
-                err.print(f"[yellow]note:[/] {n}")
-            err.print(f"success={metrics['success']}  MPJPE {metrics['mpjpe_mm']:.1f} mm  "
-                      f"(local {metrics['mpjpe_local_mm']:.1f} mm)  "
-                      f"{res.wall_s_per_motion_s:.1f} wall s / motion s  → {out}")
+            typer.echo(json.dumps(run.to_dict()))
+            return
+        for n in run.notes:
+            err.print(f"[yellow]note:[/] {n}")
+        err.print(f"success={run.success}  MPJPE {run.mpjpe_mm:.1f} mm  "
+                  f"(local {run.mpjpe_local_mm:.1f} mm)  "
+                  f"{run.wall_s_per_motion_s:.1f} wall s / motion s  → {out}")
 
     @bench_app.command("sim")
     def bench_sim_cmd(seconds: float = typer.Option(5.0, help="Simulated seconds per case."),
@@ -160,10 +103,7 @@ def register(app: typer.Typer, *, bench_app: typer.Typer, eval_app: typer.Typer)
         as_json: bool = typer.Option(False, "--json"),
     ) -> None:
         """Track reference clips: success rate, MPJPE, wall seconds per motion second."""
-        from rich.progress import Progress
-
         from freemotion.tracking.bench import bench_tracking
-
         from freemotion.tracking.registry import TrackerError
 
         names = [c.strip() for c in clips.split(",")] if clips else None

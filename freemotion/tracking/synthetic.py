@@ -13,12 +13,15 @@ Angles follow the skeleton's MuJoCo-frame hinges: hip ``y`` < 0 swings the thigh
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 
 from freemotion.body.kinematics import KinematicModel
 from freemotion.body.pose import Pose
+from freemotion.errors import InputError
 from freemotion.motion.clip import Clip
+from freemotion.motion.io import load_clip
 
 Key = tuple[float, dict[str, dict[str, float]], str]  # (time s, {joint: {axis: deg}}, stance)
 
@@ -130,3 +133,22 @@ def squat(seconds: float = 3.0, depth_deg: float = 60.0, fps: float = 20.0) -> C
 
 SYNTHETIC_CLIPS = {"standing": standing, "weight_shift": weight_shift,
                    "stepping_in_place": stepping_in_place, "squat": squat}
+
+#: A clip spec naming a synthetic clip: ``synthetic:NAME``.
+SYNTHETIC_PREFIX = "synthetic:"
+
+
+def clip_from_spec(spec: str | Path) -> Clip:
+    """The clip a user named: ``synthetic:NAME`` (a clip of :data:`SYNTHETIC_CLIPS`, made at
+    20 fps) or a clip file read by :func:`freemotion.motion.io.load_clip` (``.npz`` or ``.bvh``).
+
+    Raises :class:`~freemotion.errors.InputError` for an unknown synthetic name and
+    :class:`~freemotion.motion.io.ClipReadError` (an ``InputError``) for a bad file."""
+    text = str(spec)
+    if text.startswith(SYNTHETIC_PREFIX):
+        name = text.removeprefix(SYNTHETIC_PREFIX)
+        if name not in SYNTHETIC_CLIPS:
+            raise InputError(f"unknown synthetic clip {name!r}; choose from "
+                             f"{', '.join(SYNTHETIC_CLIPS)}")
+        return SYNTHETIC_CLIPS[name]()
+    return load_clip(spec)

@@ -4,12 +4,20 @@ from __future__ import annotations
 
 import json
 import sys
+import time
+from contextlib import AbstractContextManager, ExitStack
 from enum import Enum
 from pathlib import Path
-from typing import Optional
+from typing import TYPE_CHECKING, Any, Optional
 
 import typer
 from rich.console import Console
+from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+
+from freemotion.tracking.learned.run import TrainObserver
+
+if TYPE_CHECKING:
+    from freemotion.tracking.learned.train import IterationLog
 
 
 class ConfigName(str, Enum):
@@ -38,6 +46,44 @@ class DeviceName(str, Enum):
 def _fail(message: str) -> None:
     Console(stderr=True).print(f"[red]error:[/red] {message}")
     raise typer.Exit(code=2)
+
+
+class _TrainingDisplay(TrainObserver):
+    """A spinner while the tasks are built, resume lines, then a bar over the run's minutes
+    with the latest losses and success rates. A context manager: leaving it ends the bar."""
+
+    def __init__(self, console: Console, minutes: float):
+        self.console, self.seconds = console, minutes * 60.0
+        self.stack = ExitStack()
+
+    def __enter__(self) -> "_TrainingDisplay":
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.stack.close()
+
+    def preparing(self, tasks: int) -> AbstractContextManager[Any]:
+        return self.console.status(f"preparing {tasks} clip × scene tasks")
+
+    def message(self, text: str) -> None:
+        self.console.print(text)
+
+    def start(self, iteration: int) -> None:
+        self.t0 = time.perf_counter()
+        self.bar = self.stack.enter_context(Progress(
+            TextColumn("[bold]train[/bold] it {task.fields[it]}"), BarColumn(),
+            TextColumn("{task.fields[stats]}"), TimeElapsedColumn(), console=self.console,
+            transient=False))
+        self.job = self.bar.add_task("train", total=self.seconds, it=iteration,
+                                     stats="collecting…")
+
+    def iteration(self, log: IterationLog, row: dict[str, Any]) -> None:
+        ev = row.get("eval_success", float("nan"))
+        stats = (f"world {log.world_loss:.3f} policy {log.track_loss:.3f} "
+                 f"kl {log.kl:.1f} ep-success {log.episode_success:.0%}"
+                 + (f" eval {ev:.0%}" if ev == ev else ""))
+        self.bar.update(self.job, completed=min(time.perf_counter() - self.t0, self.seconds),
+                        it=log.iteration, stats=stats)
 
 
 def register(app: typer.Typer, *, bench_app: typer.Typer, eval_app: typer.Typer) -> None:
@@ -83,107 +129,29 @@ def register(app: typer.Typer, *, bench_app: typer.Typer, eval_app: typer.Typer)
         threads: int = typer.Option(0, help="torch threads for training (0: torch's default)."),
     ) -> None:
         """Train the ControlVAE-style tracker (policy + world model) on clips in scenes."""
-        import time
-
-        import torch
-        from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
-
-        from freemotion.physics.scene import Scene, SceneError
+        from freemotion.errors import InputError
+        from freemotion.physics.scene import SceneError
         from freemotion.tracking.learned.checkpoint import TrackingCheckpointError
-        from freemotion.tracking.learned.config import ConfigError, get_config
-        from freemotion.tracking.learned.data import Task, TrackingDataError, find_clips, load_clip
-        from freemotion.tracking.learned.manifest import export_checkpoint
-        from freemotion.tracking.learned.train import RunOptions, Trainer, TrainingError, train
+        from freemotion.tracking.learned.config import ConfigError
+        from freemotion.tracking.learned.data import TrackingDataError
+        from freemotion.tracking.learned.run import TrainRunOptions, train_tracker
+        from freemotion.tracking.learned.train import TrainingError
 
-        if threads:
-            torch.set_num_threads(threads)
+        opts = TrainRunOptions(
+            clips=tuple(clips), out=out, scenes=tuple(scene), minutes=minutes,
+            max_iters=max_iters, device=device.value, workers=workers, resume=resume,
+            config=config.value, action=action.value, checkpoint_minutes=checkpoint_minutes,
+            eval_every=eval_every, keep_buffer=keep_buffer, export=export,
+            export_best=export_best, method=method.value, seed=seed, threads=threads,
+            command=tuple(sys.argv))
+        display = _TrainingDisplay(Console(stderr=True), minutes)
         try:
-            model_cfg, train_cfg = get_config(config.value, action.value)
-            scenes = [Scene.parse(s) for s in scene]
-            paths = find_clips(clips)
-            loaded = [(p, load_clip(p)) for p in paths]
-        except (ConfigError, SceneError, TrackingDataError) as e:
+            with display:
+                summary = train_tracker(opts, display)
+        except (ConfigError, SceneError, TrackingDataError, InputError, TrainingError,
+                TrackingCheckpointError) as e:
             _fail(str(e))
-        console = Console(stderr=True)
-        min_frames = train_cfg.policy_rollout + 1
-        tasks = []
-        with console.status(f"preparing {len(loaded) * len(scenes)} clip × scene tasks"):
-            for p, c in loaded:
-                for sc in scenes:
-                    tasks.append(Task.build(c, sc, min_frames=min_frames,
-                                            name=f"{p.stem}@{sc.type}"))
-        try:
-            # PPO keeps its own rollout workers; the trainer then evaluates in this process.
-            trainer = Trainer(tasks, model_cfg, train_cfg, device=device.value,
-                              workers=0 if method == MethodName.ppo else workers,
-                              seed=seed, config_name=config.value)
-            if resume and out.exists():
-                trainer.load(out, buffer=keep_buffer)
-                console.print(f"resumed {out} at iteration {trainer.counters.iteration} "
-                              f"({trainer.counters.env_steps} transitions, "
-                              f"{len(trainer.buffer)} in the buffer)")
-        except (TrainingError, TrackingCheckpointError) as e:
-            _fail(str(e))
-        t0 = time.perf_counter()
-        with Progress(TextColumn("[bold]train[/bold] it {task.fields[it]}"), BarColumn(),
-                      TextColumn("{task.fields[stats]}"), TimeElapsedColumn(),
-                      console=console, transient=False) as bar:
-            job = bar.add_task("train", total=minutes * 60.0, it=trainer.counters.iteration,
-                               stats="collecting…")
-
-            def on_iteration(log, row) -> None:
-                ev = row.get("eval_success", float("nan"))
-                stats = (f"world {log.world_loss:.3f} policy {log.track_loss:.3f} "
-                         f"kl {log.kl:.1f} ep-success {log.episode_success:.0%}"
-                         + (f" eval {ev:.0%}" if ev == ev else ""))
-                bar.update(job, completed=min(time.perf_counter() - t0, minutes * 60.0),
-                           it=log.iteration, stats=stats)
-
-            step = on_save = None
-            ppo = None
-            if method == MethodName.distill:
-                from freemotion.tracking.learned.distill import Distiller
-
-                distiller = Distiller(trainer)
-                if resume and out.exists():
-                    try:
-                        n = distiller.load(out)
-                    except TrackingCheckpointError as e:
-                        _fail(str(e))
-                    console.print(f"resumed {n} expert-labelled states")
-                step, on_save = distiller.iteration, distiller.save
-            elif method == MethodName.ppo:
-                from freemotion.tracking.learned.ppo import PPO, PPO_CONFIGS
-
-                ppo = PPO(trainer, PPO_CONFIGS[config.value], workers=workers)
-                if resume and out.exists():
-                    try:
-                        if ppo.load(out):
-                            console.print("resumed the PPO value network and action std")
-                    except TrackingCheckpointError as e:
-                        _fail(str(e))
-                step, on_save = ppo.iteration, ppo.save
-            try:
-                ev = train(trainer, out, RunOptions(minutes=minutes, max_iters=max_iters,
-                                                    checkpoint_minutes=checkpoint_minutes,
-                                                    eval_every=eval_every,
-                                                    keep_buffer=keep_buffer),
-                           on_iteration=on_iteration, step=step, on_save=on_save)
-            finally:
-                if ppo is not None:
-                    ppo.close()
-        summary = {"checkpoint": str(out), "iteration": trainer.counters.iteration,
-                   "env_steps": trainer.counters.env_steps,
-                   "train_wall_s": round(trainer.counters.train_wall_s, 1),
-                   "eval_success": ev.get("eval_success"), "eval_mpjpe_mm": ev.get("eval_mpjpe_mm")}
-        if export is not None:
-            from freemotion.tracking.learned.train import best_path
-
-            src = best_path(out) if export_best and best_path(out).is_file() else out
-            export_checkpoint(src, export, command=sys.argv, clips=loaded, scenes=scenes)
-            summary["exported_from"] = str(src)
-            summary["export"] = str(export)
-        typer.echo(json.dumps(summary))
+        typer.echo(json.dumps(summary.to_dict()))
 
     @bench_app.command("controlvae")
     def bench_cmd(
@@ -230,9 +198,9 @@ def register(app: typer.Typer, *, bench_app: typer.Typer, eval_app: typer.Typer)
     ) -> None:
         """Label noise of the sampling tracker as a distillation expert (see
         freemotion.tracking.learned.label_study)."""
+        from freemotion.motion.io import ClipReadError, load_clip
         from freemotion.paths import cmu_dir
         from freemotion.tracking.learned.checkpoint import TrackingCheckpointError
-        from freemotion.tracking.learned.data import TrackingDataError, load_clip
         from freemotion.tracking.learned.label_study import label_predictability, label_spread
 
         path = clip if clip is not None else cmu_dir() / "02_02.bvh"
@@ -240,6 +208,6 @@ def register(app: typer.Typer, *, bench_app: typer.Typer, eval_app: typer.Typer)
             res = {"spread": label_spread(load_clip(path), seeds=seeds, every=every)}
             if data is not None:
                 res["predictability"] = label_predictability(data)
-        except (TrackingDataError, TrackingCheckpointError) as e:
+        except (ClipReadError, TrackingCheckpointError) as e:
             _fail(str(e))
         typer.echo(json.dumps(res) if as_json else "\n".join(f"{k}: {v}" for k, v in res.items()))
