@@ -8,21 +8,6 @@ from pathlib import Path
 import typer
 
 
-def _scene_parts(scene: str | None):
-    """ModelParts of a scene file or name, through the physics package's scene loader."""
-    if scene is None:
-        return None
-    try:
-        from freemotion.physics.scene import Scene
-    except ImportError:
-        raise typer.BadParameter("this installation has no scene loader (freemotion.physics.scene)",
-                                 param_hint="--scene") from None
-    try:
-        return Scene.parse(scene).parts()
-    except ValueError as e:
-        raise typer.BadParameter(str(e), param_hint="--scene") from None
-
-
 def register(app: typer.Typer, *, bench_app: typer.Typer, eval_app: typer.Typer) -> None:
     """Add ``freemotion view`` and ``freemotion bench viewer``."""
 
@@ -44,40 +29,29 @@ def register(app: typer.Typer, *, bench_app: typer.Typer, eval_app: typer.Typer)
         as_json: bool = typer.Option(False, "--json", help="Print one JSON object."),
     ) -> None:
         """Write a self-contained HTML viewer (works offline) for a clip."""
-        from freemotion.motion.clip import Clip, ClipError
-        from freemotion.viewer.keyframes_file import load_keyframes
-        from freemotion.viewer.page import write_viewer
+        from freemotion.motion.clip import ClipError
+        from freemotion.physics.scene import SceneError
+        from freemotion.viewer.browser import BrowserError
+        from freemotion.viewer.files import view_files
         from freemotion.viewer.scene_data import ViewerError
 
         try:
-            clips = {"kinematic": Clip.load(clip)}
-            if tracked is not None:
-                clips["tracked"] = Clip.load(tracked)
-            kfs = load_keyframes(keyframes) if keyframes is not None else None
-            path = write_viewer(out, clips=clips, parts=_scene_parts(scene), keyframes=kfs,
-                                title=title or clip.stem)
+            page = view_files(clip, out, tracked=tracked, scene=scene, keyframes=keyframes,
+                              title=title, screenshot=screenshot)
+        except SceneError as e:
+            raise typer.BadParameter(str(e), param_hint="--scene") from None
         except (ClipError, ViewerError) as e:
             typer.echo(f"error: {e}", err=True)
             raise typer.Exit(2) from None
-        result: dict = {"html": str(path.resolve()), "bytes": path.stat().st_size,
-                        "clips": {k: c.num_frames for k, c in clips.items()},
-                        "keyframes": len(kfs or [])}
-        if screenshot is not None:
-            from freemotion.viewer.browser import BrowserError, screenshot_page
-
-            try:
-                result["screenshot"] = {"png": str(screenshot.resolve()),
-                                        **screenshot_page(path, screenshot)}
-            except BrowserError as e:
-                typer.echo(f"error: screenshot: {e}", err=True)
-                raise typer.Exit(3) from None
+        except BrowserError as e:
+            typer.echo(f"error: screenshot: {e}", err=True)
+            raise typer.Exit(3) from None
         if as_json:
-            typer.echo(json.dumps(result))
-        else:
-            typer.echo(f"viewer: {result['html']} ({result['bytes'] / 1024:.0f} KiB)")
-            if screenshot is not None:
-                typer.echo(f"screenshot: {result['screenshot']['png']} "
-                           f"({result['screenshot']['renderer']})")
+            typer.echo(json.dumps(page.to_dict()))
+            return
+        typer.echo(f"viewer: {page.html} ({page.bytes / 1024:.0f} KiB)")
+        if page.screenshot is not None:
+            typer.echo(f"screenshot: {page.screenshot} ({page.screenshot_state['renderer']})")
 
     @bench_app.command("viewer")
     def bench_viewer_cmd(
