@@ -1,15 +1,26 @@
 """``freemotion generate`` (the keyframe stage for now) and ``freemotion bench agents``.
 
-Thin: parsing options and printing; the work is :func:`~freemotion.agents.generate_keyframes`.
+Thin: parsing options and printing; the work is :func:`~freemotion.agents.session.run_keyframes`.
 """
 
 from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import Optional
+from typing import TYPE_CHECKING, Any, Optional
 
 import typer
+
+if TYPE_CHECKING:
+    from freemotion.agents.session import KeyframeRun
+
+
+def _summary(run: KeyframeRun) -> dict[str, Any]:
+    """The JSON line of one run: folder, model, designed keyframes (the start pose not
+    counted), why it stopped, duration (s), model calls, seed."""
+    return {"out": str(run.directory), "model": run.model, "keyframes": len(run.keyframes) - 1,
+            "stop_reason": run.stop_reason, "duration_s": float(run.times_s[-1]),
+            "model_calls": run.report.get("model_calls"), "seed": run.settings.seed}
 
 
 def register(app: typer.Typer, *, bench_app: typer.Typer, eval_app: typer.Typer) -> None:
@@ -45,7 +56,7 @@ def register(app: typer.Typer, *, bench_app: typer.Typer, eval_app: typer.Typer)
         """Design and animate the keyframes of TEXT with the MLLM agents."""
         from rich.console import Console
 
-        from freemotion.agents.session import SessionError, generate_keyframes, generate_samples
+        from freemotion.agents.session import SessionError, run_keyframes
         from freemotion.llm import LLMError
 
         err = Console(stderr=True)
@@ -57,34 +68,27 @@ def register(app: typer.Typer, *, bench_app: typer.Typer, eval_app: typer.Typer)
             raise typer.BadParameter("give --out DIR (or --resume DIR)", param_hint="--out")
         if resume is None and not text.strip():
             raise typer.BadParameter("give the instruction TEXT", param_hint="TEXT")
-        kwargs = dict(llm=llm, max_keyframes=max_keyframes, commands_per_part=commands_per_part,
-                      temperature=temperature, ablation=ablation, image_size=image_size,
-                      no_cache=no_cache,
-                      progress=None if as_json else (lambda line: err.print(f"[dim]{line}[/]")))
         try:
-            if resume is not None:
-                runs = [generate_keyframes(text, out_dir=resume, resume=True, **kwargs)]
-            elif samples > 1:
-                runs = generate_samples(text, samples, out_dir=directory, seed=seed, **kwargs)
-            else:
-                runs = [generate_keyframes(text, out_dir=directory, seed=seed, **kwargs)]
+            runs = run_keyframes(
+                text, out_dir=directory, samples=samples, seed=seed, resume=resume is not None,
+                llm=llm, max_keyframes=max_keyframes, commands_per_part=commands_per_part,
+                temperature=temperature, ablation=ablation, image_size=image_size,
+                no_cache=no_cache,
+                progress=None if as_json else (lambda line: err.print(f"[dim]{line}[/]")))
         except (SessionError, LLMError, ValueError, RuntimeError) as e:
             err.print(f"[red]error:[/] {e}")
-            if directory is not None and (Path(directory) / "state.json").exists():
+            if (Path(directory) / "state.json").exists():
                 err.print(f"The finished steps are saved: continue with --resume {directory}")
             raise typer.Exit(1) from None
         if runs[0].notice:
             err.print(runs[0].notice)
-        summary = [{"out": str(r.directory), "model": r.model, "keyframes": len(r.keyframes) - 1,
-                    "stop_reason": r.stop_reason, "duration_s": float(r.times_s[-1]),
-                    "model_calls": r.report.get("model_calls"), "seed": r.settings.seed}
-                   for r in runs]
+        summary = [_summary(r) for r in runs]
         if as_json:
             typer.echo(json.dumps(summary[0] if len(summary) == 1 else {"samples": summary}))
-        else:
-            for s in summary:
-                typer.echo(f"{s['out']}: {s['keyframes']} keyframes over {s['duration_s']:.2f} s "
-                           f"({s['stop_reason']}, {s['model_calls']} model calls, {s['model']})")
+            return
+        for s in summary:
+            typer.echo(f"{s['out']}: {s['keyframes']} keyframes over {s['duration_s']:.2f} s "
+                       f"({s['stop_reason']}, {s['model_calls']} model calls, {s['model']})")
 
     @bench_app.command("agents")
     def bench_agents_cmd(

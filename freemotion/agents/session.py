@@ -303,6 +303,19 @@ def generate_samples(text: str, samples: int, *, out_dir: Path | str, seed: int 
                                **kwargs) for i in range(samples)]
 
 
+def run_keyframes(text: str, *, out_dir: Path | str, samples: int = 1, seed: int | None = None,
+                  resume: bool = False, **kwargs: Any) -> list[KeyframeRun]:
+    """What ``freemotion keyframes`` runs: with ``resume``, the interrupted run in ``out_dir``
+    continued (its own settings; ``samples`` and ``seed`` unused); else ``samples`` runs in
+    ``out_dir/sample_NN`` (:func:`generate_samples`) when more than one, or one run in
+    ``out_dir``. ``kwargs`` go to :func:`generate_keyframes`."""
+    if resume:
+        return [generate_keyframes(text, out_dir=out_dir, resume=True, **kwargs)]
+    if samples > 1:
+        return generate_samples(text, samples, out_dir=out_dir, seed=seed, **kwargs)
+    return [generate_keyframes(text, out_dir=out_dir, seed=seed, **kwargs)]
+
+
 class _Session:
     def __init__(self, settings: KeyframeSettings, model: ChatModel, store: RunStore,
                  state: dict[str, Any] | None, scene: ModelParts | None,

@@ -168,6 +168,21 @@ def test_samples_use_distinct_seeds(tmp_path):
     assert (tmp_path / "sample_01" / "keyframes.json").is_file()
 
 
+def test_run_keyframes_runs_one_samples_or_resumes(tmp_path):
+    from freemotion.agents.session import run_keyframes
+
+    opts = dict(llm="builtin", image_size=SIZE, max_keyframes=1, commands_per_part=1)
+    one = run_keyframes("warm up", out_dir=tmp_path / "one", seed=7, **opts)
+    assert [r.directory for r in one] == [tmp_path / "one"] and one[0].settings.seed == 7
+    many = run_keyframes("warm up", out_dir=tmp_path / "many", samples=2, seed=7, **opts)
+    assert [r.directory.name for r in many] == ["sample_00", "sample_01"]
+    assert [r.settings.seed for r in many] == [7, 8]
+    again = run_keyframes("", out_dir=tmp_path / "one", samples=3, resume=True)
+    assert len(again) == 1 and again[0].settings == one[0].settings
+    assert [k.pose.root_pos.tolist() for k in again[0].keyframes] == [
+        k.pose.root_pos.tolist() for k in one[0].keyframes]
+
+
 def test_cli_generate_and_default_notice(tmp_path, monkeypatch):
     from freemotion.cli import app
 
