@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from functools import partial
 
 import typer
 
@@ -37,19 +38,16 @@ def register(app: typer.Typer, *, bench_app: typer.Typer, eval_app: typer.Typer)
 
         from freemotion.render.bench import bench_render
 
-        def run() -> dict:
-            return bench_render(frames=frames, width=width, height=height,
-                                shadow_size=shadow_size, offsamples=offsamples, labels=labels,
-                                seed=seed)
-
+        measure = partial(bench_render, frames=frames, width=width, height=height,
+                          shadow_size=shadow_size, offsamples=offsamples, labels=labels, seed=seed)
         if as_json:
-            typer.echo(json.dumps(run()))
+            typer.echo(json.dumps(measure()))
             return
         console = Console()
         with Progress(SpinnerColumn(), TextColumn("{task.description}"), console=console,
                       transient=True) as progress:
             progress.add_task(f"rendering {frames + 1} frames of {width}x{height}", total=None)
-            result = run()
+            result = measure()
         table = Table(title="freemotion bench render")
         table.add_column("key")
         table.add_column("value", justify="right")
