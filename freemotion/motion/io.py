@@ -1,9 +1,11 @@
 """Clip files in and out: the one clip loader and the one export switch.
 
-Every door that reads a clip from a file (``freemotion import``, ``export``, ``eval
-plausibility``, ``track``, ``train-tracker``, the benchmarks) goes through :func:`load_clip` (a
-FreeMotion ``.npz`` clip or a BVH file imported onto our skeleton) or, where only BVH is allowed,
-:func:`import_bvh`; so a bad file gives the same one-line :class:`ClipReadError` everywhere.
+Every door that takes a clip as ``.npz`` or ``.bvh`` (``freemotion import``, ``export``, ``eval
+plausibility``, ``track``, ``train-tracker``, ``bench distill-labels``, the benchmarks) reads it
+with :func:`load_clip` (a FreeMotion ``.npz`` clip, or a BVH file imported onto our skeleton)
+or, where only BVH is allowed, :func:`import_bvh`; so a bad file gives the same one-line
+:class:`ClipReadError` everywhere. (``freemotion view`` shows FreeMotion clips only and reads
+them with :meth:`Clip.load`.)
 :func:`export_clip` writes a clip in any of the :class:`ExportFormat` formats.
 """
 
@@ -37,6 +39,10 @@ class ClipReadError(InputError):
         self.reason = reason
         self.allowed = allowed
         super().__init__(f"cannot read clip {path}: {reason} ({allowed})")
+
+    def __reduce__(self) -> tuple[type[ClipReadError], tuple[Path, str, str]]:
+        # Rebuilt from its parts (not the message) when it crosses a process boundary.
+        return type(self), (self.path, self.reason, self.allowed)
 
 
 def _reason(error: Exception, path: Path) -> str:

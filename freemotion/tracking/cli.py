@@ -23,15 +23,14 @@ class _StageBars:
 
     def __init__(self, bars: Progress):
         self.bars = bars
-        self.stage: str | None = None
-        self.task: TaskID | None = None
+        self.tasks: dict[str, TaskID] = {}
 
     def __call__(self, stage: str, done: int, total: int | None) -> None:
-        if stage != self.stage:
-            if self.task is not None:
-                self.bars.remove_task(self.task)
-            self.stage, self.task = stage, self.bars.add_task(stage, total=total)
-        self.bars.update(self.task, completed=done, total=total)
+        if stage not in self.tasks:
+            for task in self.tasks.values():
+                self.bars.remove_task(task)
+            self.tasks = {stage: self.bars.add_task(stage, total=total)}
+        self.bars.update(self.tasks[stage], completed=done, total=total)
 
 
 def register(app: typer.Typer, *, bench_app: typer.Typer, eval_app: typer.Typer) -> None:

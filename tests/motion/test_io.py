@@ -68,6 +68,14 @@ def test_every_bad_file_raises_one_input_error_on_one_line(tmp_path, name, conte
     assert text.endswith("(a .npz clip or a .bvh file)")
 
 
+def test_the_error_survives_pickling(tmp_path):
+    import pickle
+
+    e = ClipReadError(tmp_path / "x.npz", "no such file")
+    back = pickle.loads(pickle.dumps(e))
+    assert type(back) is ClipReadError and str(back) == str(e) and back.reason == "no such file"
+
+
 def test_a_folder_is_not_a_clip(tmp_path):
     with pytest.raises(ClipReadError, match="a folder, not a file"):
         load_clip(tmp_path)

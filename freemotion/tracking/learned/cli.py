@@ -55,6 +55,7 @@ class _TrainingDisplay(TrainObserver):
     def __init__(self, console: Console, minutes: float):
         self.console, self.seconds = console, minutes * 60.0
         self.stack = ExitStack()
+        self.t0 = time.perf_counter()
 
     def __enter__(self) -> "_TrainingDisplay":
         return self
@@ -134,7 +135,8 @@ def register(app: typer.Typer, *, bench_app: typer.Typer, eval_app: typer.Typer)
         from freemotion.tracking.learned.checkpoint import TrackingCheckpointError
         from freemotion.tracking.learned.config import ConfigError
         from freemotion.tracking.learned.data import TrackingDataError
-        from freemotion.tracking.learned.run import TrainRunOptions, train_tracker
+        from freemotion.tracking.learned.run import TrainRunOptions
+        from freemotion.tracking.learned.run import train_tracker as run_training
         from freemotion.tracking.learned.train import TrainingError
 
         opts = TrainRunOptions(
@@ -147,7 +149,7 @@ def register(app: typer.Typer, *, bench_app: typer.Typer, eval_app: typer.Typer)
         display = _TrainingDisplay(Console(stderr=True), minutes)
         try:
             with display:
-                summary = train_tracker(opts, display)
+                summary = run_training(opts, display)
         except (ConfigError, SceneError, TrackingDataError, InputError, TrainingError,
                 TrackingCheckpointError) as e:
             _fail(str(e))
@@ -168,6 +170,7 @@ def register(app: typer.Typer, *, bench_app: typer.Typer, eval_app: typer.Typer)
     ) -> None:
         """Success rate, MPJPE and speed of the controlvae tracker (or ``--tracker``) on CMU
         and interpolated clips, with and without terrain."""
+        from freemotion.motion.io import ClipReadError
         from freemotion.tracking.base import TrackerError
         from freemotion.tracking.learned.bench import bench_tracking
         from freemotion.tracking.learned.checkpoint import TrackingCheckpointError
@@ -175,7 +178,7 @@ def register(app: typer.Typer, *, bench_app: typer.Typer, eval_app: typer.Typer)
         try:
             res = bench_tracking(tracker, policy=policy, cmu_dir=cmu, terrain=terrain,
                                  max_clips=max_clips)
-        except (TrackingCheckpointError, TrackerError) as e:
+        except (TrackingCheckpointError, TrackerError, ClipReadError) as e:
             _fail(str(e))
         if as_json:
             typer.echo(json.dumps(res))
