@@ -51,16 +51,15 @@ LAYERS: dict[str, tuple[str, ...]] = {
     "tracking": ("physics", "motion"),            # never agents
     # Not in the design table: the offline HTML viewer of clips (and scenes), drawn like render.
     "viewer": ("render", "motion", "physics"),
-    # Not in the design table: the live display of a run and the messages of expected errors.
-    "progress": (),
-    "pipeline": ("agents", "motion", "physics", "tracking", "render", "viewer", "progress"),
+    "pipeline": ("agents", "motion", "physics", "tracking", "render", "viewer"),
     "tasks": ("pipeline",),
     "batch": ("pipeline",),
     "api": ("pipeline", "tasks", "batch"),
     "cli": ("api",),
 }
-#: Layers every layer may import: the exception root and where shared files live.
-BASE: tuple[str, ...] = ("errors", "paths")
+#: Layers every layer may import: the exception root, where shared files live, and the progress
+#: events (plain data; the display that reads them is in pipeline).
+BASE: tuple[str, ...] = ("errors", "paths", "progress")
 
 
 @dataclass(frozen=True)

@@ -119,7 +119,7 @@ def generate(
     from rich.console import Console
 
     from freemotion.api import generate as run_pipeline
-    from freemotion.progress import PipelineProgress, summary_lines
+    from freemotion.pipeline.display import PipelineProgress, summary_lines
 
     console = Console(stderr=True)
     folder = resume or out
@@ -156,7 +156,7 @@ def generate(
                 tracker_options=json.loads(tracker_options) if tracker_options else None,
                 progress=display.update)
     except Exception as e:  # every error type of the pipeline carries a message for the user
-        from freemotion.progress import user_error
+        from freemotion.errors import user_error
 
         message = user_error(e)
         if message is None:

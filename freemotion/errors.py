@@ -37,4 +37,11 @@ class RunError(FreeMotionError, RuntimeError):
     exit_code = 1
 
 
-__all__ = ["FreeMotionError", "InputError", "RunError"]
+def user_error(e: BaseException) -> str | None:
+    """The message to show for an expected error, or None for a bug (re-raised)."""
+    expected: tuple[type[BaseException], ...] = (FreeMotionError, ValueError, RuntimeError,
+                                                 OSError)
+    return str(e) if isinstance(e, expected) else None
+
+
+__all__ = ["FreeMotionError", "InputError", "RunError", "user_error"]

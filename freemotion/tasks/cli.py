@@ -36,7 +36,7 @@ def _task_command(task: str):
     ) -> None:
         from rich.console import Console
 
-        from freemotion.progress import user_error
+        from freemotion.errors import user_error
         from freemotion.tasks.suite import TABLE_MD, run_task
 
         console = Console(stderr=True)

@@ -9,7 +9,8 @@ from rich.console import Console
 
 from freemotion.agents import generate_keyframes
 from freemotion.body.skeleton import BODY_PART_ORDER
-from freemotion.progress import DisplayState, PipelineProgress, ProgressEvent, ProgressKind
+from freemotion.pipeline.display import DisplayState, PipelineProgress
+from freemotion.progress import ProgressEvent, ProgressKind
 
 
 @pytest.fixture(scope="module")
