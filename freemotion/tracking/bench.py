@@ -5,7 +5,9 @@
   worst case.
 * :func:`bench_tracking`: a tracker over reference clips (CMU clips imported by
   ``freemotion.motion.bvh.read_bvh`` and retargeted by ``freemotion.motion.retarget.retarget``,
-  and the synthetic keyframe clips): per-clip success, MPJPE, wall (and CPU) seconds per second
+  and the synthetic keyframe clips): per-clip success (tracked to the end and within the posture
+  bounds of :mod:`freemotion.tracking.metrics`), MPJPE, the posture errors (pelvis and torso
+  orientation, head offset, root height, contact agreement), wall (and CPU) seconds per second
   of motion; totals over all clips, and the machine's load average (other jobs share the cores,
   so wall time depends on them; CPU time much less).
 """
@@ -14,6 +16,7 @@ from __future__ import annotations
 
 import os
 import time
+from dataclasses import asdict
 from pathlib import Path
 from typing import Callable
 
@@ -101,11 +104,34 @@ def reference_clips(names: list[str] | None = None,
     return out, skipped
 
 
+#: The posture keys of :class:`~freemotion.tracking.metrics.TrackingMetrics` a bench row
+#: carries (docs/metrics.md).
+POSTURE_KEYS = ("tracked_to_end", "within_bounds", "max_pelvis_error_deg", "mean_pelvis_error_deg",
+                "max_torso_error_deg", "mean_torso_error_deg", "max_head_offset_error_m",
+                "mean_head_offset_error_m", "final_head_offset_error_m",
+                "max_root_height_error_m", "mean_root_height_error_m", "contact_agreement",
+                "posture_failed_frame", "failure")
+
+
+def posture_summary(rows: list[dict]) -> dict:
+    """Over bench rows: the worst of each ``max_*`` posture key, the mean contact agreement (of
+    the rows that have one; None when none has), and the bounds ``success`` used."""
+    from freemotion.tracking.metrics import POSTURE_BOUNDS
+
+    agree = [r["contact_agreement"] for r in rows if r.get("contact_agreement") is not None]
+    worst = {k: (max(r[k] for r in rows) if rows else None)
+             for k in ("max_pelvis_error_deg", "max_torso_error_deg", "max_head_offset_error_m",
+                       "max_root_height_error_m")}
+    return {**worst, "contact_agreement": float(np.mean(agree)) if agree else None,
+            "bounds": asdict(POSTURE_BOUNDS)}
+
+
 def bench_tracking(tracker_name: str = "sampling", clips: list[str] | None = None,
                    max_seconds: float | None = None, progress: Callable[[str], None] | None = None,
                    **tracker_options) -> dict:
-    """Track every clip in a flat scene; per-clip and overall success, MPJPE, speed."""
-    from freemotion.tracking.metrics import tracking_metrics
+    """Track every clip in a flat scene; per-clip and overall success (tracked to the end and
+    within the posture bounds), MPJPE, posture errors, speed."""
+    from freemotion.tracking.metrics import measure_tracking
     from freemotion.tracking.registry import make_tracker
 
     tracker = make_tracker(tracker_name, **tracker_options)
@@ -118,10 +144,11 @@ def bench_tracking(tracker_name: str = "sampling", clips: list[str] | None = Non
         cpu0 = time.process_time()
         res = tracker.track(clip, Scene.flat())
         cpu = time.process_time() - cpu0
-        m = tracking_metrics(clip, res.clip)
+        m = measure_tracking(clip, res.clip).to_dict()
         rows.append({"clip": name, "success": bool(res.success and m["success"]),
                      "mpjpe_mm": m["mpjpe_mm"], "mpjpe_local_mm": m["mpjpe_local_mm"],
                      "accel_error": m["accel_error"], "failed_frame": m["failed_frame"],
+                     **{k: m[k] for k in POSTURE_KEYS},
                      "reason": res.reason, "motion_s": res.motion_s,
                      "reference_s": clip.duration, "wall_s": res.wall_s,
                      "wall_s_per_motion_s": res.wall_s_per_motion_s,
@@ -132,6 +159,7 @@ def bench_tracking(tracker_name: str = "sampling", clips: list[str] | None = Non
         "benchmark": "tracking", "tracker": tracker_name, "threads": os.cpu_count(),
         "success_rate": float(np.mean([r["success"] for r in rows])) if rows else 0.0,
         "mpjpe_mm": float(np.mean(frames)) if frames else None,
+        **posture_summary(rows),
         "wall_s_per_motion_s": (sum(r["wall_s"] for r in rows) / total_motion
                                 if total_motion else None),
         "cpu_s_per_motion_s": (sum(r["cpu_s_per_motion_s"] * r["motion_s"] for r in rows)

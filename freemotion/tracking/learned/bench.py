@@ -1,8 +1,10 @@
 """Benchmark of the learned tracker: CMU and interpolated clips, flat ground and terrain.
 
 :func:`bench_tracking` tracks every clip with ``controlvae`` (or any registered tracker) in each
-scene and returns the PHC-style success rate, global MPJPE (mm, over the frames tracked), wall
-seconds per simulated second, and the training wall time of the checkpoint; ``runs`` lists every
+scene and returns the success rate (tracked to the end, PHC's test, and within the posture bounds
+of :mod:`freemotion.tracking.metrics`), global MPJPE (mm, over the frames tracked), the worst
+pelvis/torso orientation and head offset errors, the mean foot-contact agreement, wall seconds per
+simulated second, and the training wall time of the checkpoint; ``runs`` lists every
 (clip, scene) run and ``by_scene`` / ``by_source`` the same numbers per group.
 
 Clips: the CMU BVH files in ``cmu_dir`` (imported at 20 fps by the motion package) and the
@@ -38,21 +40,27 @@ def bench_clips(cmu_dir: str | Path | None = None, max_clips: int | None = None)
 
 
 def _summary(runs: list[dict]) -> dict:
+    from freemotion.tracking.bench import posture_summary
+
+    posture = {k: v for k, v in posture_summary(runs).items() if k != "bounds"}
     if not runs:
-        return {"success_rate": 0.0, "mpjpe_mm": None, "runs": 0}
+        return {"success_rate": 0.0, "mpjpe_mm": None, **posture, "runs": 0}
     return {"success_rate": float(np.mean([r["success"] for r in runs])),
             "mpjpe_mm": float(np.mean([r["mpjpe_mm"] for r in runs])),
-            "runs": len(runs)}
+            **posture, "runs": len(runs)}
 
 
 def bench_tracking(tracker: str = "controlvae", *, policy: str | Path | None = None,
                    cmu_dir: str | Path | None = None, terrain: bool = True,
                    max_clips: int | None = None) -> dict:
     """See the module docstring (``cmu_dir`` default: :func:`freemotion.paths.cmu_dir`).
-    Top-level keys: ``success_rate``, ``mpjpe_mm``, ``wall_s_per_motion_s``, ``train_wall_s``,
+    Top-level keys: ``success_rate``, ``mpjpe_mm``, ``max_pelvis_error_deg``,
+    ``max_torso_error_deg``, ``max_head_offset_error_m``, ``max_root_height_error_m``,
+    ``contact_agreement``, ``bounds``, ``wall_s_per_motion_s``, ``train_wall_s``,
     ``tracker``, ``checkpoint``, ``by_scene``, ``by_source``, ``runs``."""
     from freemotion.paths import cmu_dir as shared_cmu_dir
-    from freemotion.tracking.metrics import tracking_metrics
+    from freemotion.tracking.bench import POSTURE_KEYS, posture_summary
+    from freemotion.tracking.metrics import measure_tracking
     from freemotion.tracking.registry import make_tracker
 
     opts = {"policy": policy} if tracker == "controlvae" else {}
@@ -64,12 +72,14 @@ def bench_tracking(tracker: str = "controlvae", *, policy: str | Path | None = N
                                     max_clips):
         for sc in scenes:
             res = trk.track(clip, sc)
-            m = tracking_metrics(clip, res.clip)
+            m = measure_tracking(clip, res.clip).to_dict()
             wall += res.wall_s
             motion += res.motion_s
             runs.append({"clip": clip.meta.get("name", ""), "source": source, "scene": sc.type,
-                         "success": bool(res.success), "mpjpe_mm": round(m["mpjpe_mm"], 1),
+                         "success": bool(res.success and m["success"]),
+                         "mpjpe_mm": round(m["mpjpe_mm"], 1),
                          "failed_frame": res.failed_frame, "frames": clip.num_frames,
+                         **{k: m[k] for k in POSTURE_KEYS},
                          "reason": res.reason,
                          "wall_s_per_motion_s": round(res.wall_s_per_motion_s, 3)})
     counters = getattr(trk, "counters", {})
@@ -78,6 +88,7 @@ def bench_tracking(tracker: str = "controlvae", *, policy: str | Path | None = N
         "checkpoint": str(getattr(trk, "path", "")),
         **{k: v for k, v in _summary(runs).items() if k != "runs"},
         "wall_s_per_motion_s": wall / max(motion, 1e-9),
+        "bounds": posture_summary(runs)["bounds"],
         "train_wall_s": float(counters.get("train_wall_s", 0.0)),
         "train_env_steps": int(counters.get("env_steps", 0)),
         "by_scene": {s.type: _summary([r for r in runs if r["scene"] == s.type]) for s in scenes},
