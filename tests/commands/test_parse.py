@@ -1,7 +1,7 @@
 """The command parser on good and bad text, including property-based fuzzing."""
 
 import pytest
-from hypothesis import given, settings
+from hypothesis import given
 from hypothesis import strategies as st
 
 from freemotion.body import BODY_PART_ORDER
@@ -108,7 +108,8 @@ _fuzz_text = st.one_of(
 )
 
 
-@settings(max_examples=300, deadline=None)
+# Examples and seed from the profile of tests/conftest.py: 300 fixed ones in the suite, many
+# fresh ones with --hypothesis-profile=fuzz.
 @given(text=_fuzz_text, part=st.sampled_from(BODY_PART_ORDER))
 def test_parser_fuzz_only_raises_command_error(text, part):
     try:

@@ -24,8 +24,8 @@ def test_nothing_configured_means_builtin():
 
 def test_priority_cli_then_env_then_file(clean_env, monkeypatch):
     path = write_config(clean_env, 'llm = "anthropic:claude-from-file"\n')
-    assert resolve_config(None) == (resolve_config(None)[0], f"config file {path}")
-    assert resolve_config(None)[0].spec == "anthropic:claude-from-file"
+    config, source = resolve_config(None)
+    assert (config.spec, source) == ("anthropic:claude-from-file", f"config file {path}")
     monkeypatch.setenv("FREEMOTION_LLM", "ollama:from-env")
     assert resolve_config(None)[0].spec == "ollama:from-env"
     assert resolve_config(None)[1] == "env FREEMOTION_LLM"

@@ -2,7 +2,12 @@
 
 from __future__ import annotations
 
+import os
+import subprocess
+import sys
+import textwrap
 from collections.abc import Sequence
+from pathlib import Path
 
 import pytest
 
@@ -20,6 +25,8 @@ from freemotion.llm import (
     register_backend,
     unregister_backend,
 )
+
+REPO = Path(__file__).resolve().parents[2]
 
 
 class Echo(ChatModel):
@@ -54,10 +61,25 @@ def test_unknown_prefix_lists_allowed():
 
 
 def test_builtin_hint_when_agents_not_imported():
-    if "builtin" in backends():
-        pytest.skip("the agents package registered builtin already")
-    with pytest.raises(LLMConfigError, match="freemotion.agents"):
-        create_model("builtin")
+    # In this process the agents tests may have registered builtin already: ask a fresh
+    # interpreter that imports the llm package alone.
+    code = textwrap.dedent("""
+        import sys
+        from freemotion.llm import LLMConfigError, create_model
+        assert "freemotion.agents" not in sys.modules
+        try:
+            create_model("builtin")
+        except LLMConfigError as e:
+            print(e)
+        else:
+            print("no error")
+    """)
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(REPO), os.environ.get("PYTHONPATH", "")])}
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env,
+                         cwd=REPO, timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert "unknown LLM backend 'builtin'" in out.stdout
+    assert "registered by freemotion.agents: import it first" in out.stdout
 
 
 def test_empty_spec_and_missing_model():

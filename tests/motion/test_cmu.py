@@ -6,9 +6,10 @@ import pytest
 from freemotion.motion.clip import Clip
 from freemotion.motion.metrics import lowest_points
 
-from .conftest import CMU_FILES
+from tests.support.shared import CMU_STEMS as STEMS
+from tests.support.frames import figure_pixels, read_frames
 
-STEMS = [f.stem for f in CMU_FILES]
+pytestmark = pytest.mark.shared("cmu")
 #: files whose subject walks or runs across the room: mean horizontal pelvis speed (m/s)
 SPEED_RANGE = {"02_02": (1.0, 1.6), "02_03": (1.8, 4.0)}
 
@@ -91,12 +92,13 @@ def test_exports_every_format(tmp_path, cmu_clips, stem):
         assert float(z["mocap_framerate"]) == clip.fps
 
 
-def test_video_of_a_few_frames(tmp_path, cmu_clips, video_renderer):
+def test_video_of_a_few_frames(tmp_path, cmu_clips):
     from freemotion.motion.video import export_video
 
     out = export_video(cmu_clips["02_02"], tmp_path / "walk.gif", width=64, height=48,
-                       max_frames=3, renderer=video_renderer, progress=False)
-    import imageio.v3 as iio
-
-    frames = iio.imread(out, index=None)
-    assert frames.shape[:3] == (3, 48, 64)
+                       max_frames=3, progress=False)
+    frames = read_frames(out)
+    assert frames.shape == (3, 48, 64, 3)
+    # The walker is in every picture (both sides' colours), and its legs move between frames.
+    assert all(n >= 20 for n in figure_pixels(frames))
+    assert np.abs(frames[0].astype(int) - frames[-1]).mean() > 0.5

@@ -2,6 +2,7 @@
 
 import json
 
+import mujoco
 import numpy as np
 import pytest
 
@@ -86,17 +87,59 @@ def test_objects_generator_makes_twenty_distinct_objects_with_targets():
     for k in seats:
         p = sc.targets[k]
         assert sc.height(p[None, :2])[0] == pytest.approx(p[2], abs=1e-9)
-    Simulation(sc)  # compiles with the humanoid
+    # The compiled model holds every object, and each seat, mattress and object target lies on
+    # its own geom's top surface as MuJoCo placed it (the objects module's documentation).
+    sim = Simulation(sc)
+    sim.reset()
+    m, d = sim.model, sim.data
+    world = {m.geom(i).name for i in range(m.ngeom) if m.geom_bodyid[i] == 0}
+    for i, spec in enumerate(specs):
+        assert any(g.startswith(f"scene_{spec.kind}{i}_") for g in world), (i, spec.kind)
+    half_height = {mujoco.mjtGeom.mjGEOM_BOX: 2, mujoco.mjtGeom.mjGEOM_CYLINDER: 1,
+                   mujoco.mjtGeom.mjGEOM_SPHERE: 0}
+    checked = 0
+    for k, p in sc.targets.items():
+        if k.split("/")[1] not in ("seat", "mattress", "object"):
+            continue
+        obj, what = k.split("/")
+        name = f"scene_{obj}_{'body' if what == 'object' else what}"
+        g = m.geom(name).id
+        assert d.geom_xmat[g].reshape(3, 3)[2, 2] == pytest.approx(1.0), name  # upright
+        top = d.geom_xpos[g, 2] + m.geom_size[g, half_height[int(m.geom_type[g])]]
+        assert p[2] == pytest.approx(top, abs=1e-6), name
+        inside = m.geom_size[g, :2].min() if half_height[int(m.geom_type[g])] == 2 \
+            else m.geom_size[g, 0]
+        assert np.linalg.norm(p[:2] - d.geom_xpos[g, :2]) < inside, name
+        checked += 1
+    assert checked >= 10
 
 
-def test_every_scene_builds_parts_and_simulates():
-    for sc in (Scene.flat(), Scene("terrain", {"kind": "rough"}, seed=1),
-               Scene("stepping_stones", seed=2), Scene("objects", {"n_objects": 6}, seed=4)):
-        parts = sc.parts()
-        assert "<light" in parts.worldbody_xml
-        sim = Simulation(sc)
-        sim.reset()
+@pytest.mark.parametrize("scene,ground", [
+    (Scene.flat(), "scene_floor"),
+    (Scene("terrain", {"kind": "rough"}, seed=1), "scene_terrain"),
+    (Scene("stepping_stones", seed=2), "scene_stone0"),
+    (Scene("objects", {"n_objects": 6}, seed=4), "scene_floor"),
+], ids=["flat", "terrain", "stepping_stones", "objects"])
+def test_every_scene_holds_the_standing_humanoid(scene, ground):
+    """The humanoid stands one second under PD in each scene: only its feet touch the scene,
+    all on its ground (floor, height field, first stone), and the pelvis does not sink."""
+    assert "<light" in scene.parts().worldbody_xml
+    sim = Simulation(scene)
+    sim.reset()
+    z0 = sim.data.qpos[2]
+    heights = []
+    for _ in range(20):
         sim.step()
+        heights.append(sim.data.qpos[2])
+    assert max(abs(h - z0) for h in heights) < 0.01
+    m, d = sim.model, sim.data
+    touching = [(c.geom1, c.geom2) if m.geom_bodyid[c.geom1] == 0 else (c.geom2, c.geom1)
+                for c in d.contact[:d.ncon]
+                if (m.geom_bodyid[c.geom1] == 0) != (m.geom_bodyid[c.geom2] == 0)]
+    assert {m.geom(w).name for w, _ in touching} == {ground}
+    assert {m.body(m.geom_bodyid[b]).name for _, b in touching} == {
+        "left_ankle", "right_ankle", "left_toes", "right_toes"}
+    assert not scene.fell_off(sim.state())
 
 
 def _heightmap_case(scene):
@@ -147,8 +190,29 @@ def test_heightmap_slope_to_1mm_heading_aligned():
 
 
 def test_scene_cli_file_is_loadable(tmp_path):
+    from typer.testing import CliRunner
+
+    from freemotion.cli import app
+
     p = tmp_path / "t.json"
-    Scene("terrain", {"kind": "rough", "amplitude": 0.03}, seed=5).save(p)
+    r = CliRunner().invoke(app, ["scene", "terrain", "--out", str(p), "--seed", "5",
+                                 "--params", '{"kind": "rough", "amplitude": 0.03}'])
+    assert r.exit_code == 0, r.output
     assert json.loads(p.read_text())["format"] == "freemotion.scene/1"
-    assert Scene.parse(str(p)).params["amplitude"] == 0.03
+    loaded = Scene.parse(str(p))
+    assert loaded.params["amplitude"] == 0.03 and loaded.seed == 5
+    # The same terrain as built in code: the height field is a function of (params, seed).
+    same = Scene("terrain", {"kind": "rough", "amplitude": 0.03}, seed=5)
+    xy = np.random.default_rng(0).uniform(-2.0, 2.0, (50, 2))
+    np.testing.assert_array_equal(loaded.height(xy), same.height(xy))
+    assert np.ptp(loaded.height(xy)) > 0.01  # rough, not flat
     assert Scene.parse("flat").type == "flat"
+    y = tmp_path / "stones.yaml"
+    r = CliRunner().invoke(app, ["scene", "stepping_stones", "--out", str(y)])
+    assert r.exit_code == 0, r.output
+    assert Scene.load(y).to_dict() == Scene("stepping_stones").to_dict()
+    for args, match in ([["lava"], "unknown scene type 'lava'"],
+                        [["flat", "--params", "{nope"], "Expecting property name"]):
+        r = CliRunner().invoke(app, ["scene", *args, "--out", str(tmp_path / "bad.json")])
+        assert r.exit_code == 2 and match in r.output, r.output
+        assert not (tmp_path / "bad.json").exists()

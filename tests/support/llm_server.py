@@ -9,7 +9,7 @@ Quick reference::
     def test_something(llm_server):                      # the pytest fixture below
         llm_server.script(["first answer", Reply("second", output_tokens=7)])
         llm_server.fail_next(status=429, times=2)        # then two rate limits ...
-        config = llm_server.llm_config("openai:test-model")   # short timeouts, no cache
+        config = llm_server.llm_config("openai:test-model")   # 2 retries, no cache
         model = create_model(config.spec, config=config)
         ...
         request = llm_server.requests[-1]                # RecordedRequest
@@ -317,13 +317,16 @@ class LLMServer:
         return self.anthropic_base_url if spec.startswith("anthropic:") else self.openai_base_url
 
     def llm_config(self, spec: str = "openai:test-model", **overrides: Any) -> Any:
-        """An ``LLMConfig`` aimed at this server: short timeout, 2 retries, ~no backoff, no cache."""
+        """An ``LLMConfig`` aimed at this server: 2 retries, ~no backoff, no cache, and a timeout
+        (60 s) no answer of this server comes near on a loaded machine, so the attempts a test
+        counts are exactly the faults it injected; a test of timeouts sets its own short
+        ``timeout_s`` with :meth:`hang_next`."""
         from freemotion.llm.config import LLMConfig
 
         values: dict[str, Any] = dict(
             spec=spec,
             base_url=self.base_url_for(spec),
-            timeout_s=2.0,
+            timeout_s=60.0,
             max_retries=2,
             retry_max_delay_s=0.01,
             cache=False,

@@ -20,6 +20,15 @@ def one_torch_thread():
     torch.set_num_threads(old)
 
 
+@pytest.fixture(autouse=True)
+def seeded_torch():
+    """Every test starts from the same torch random stream: network initialisation and
+    ``torch.randn`` inputs are the same on every run (the trainers seed their own streams)."""
+    import torch
+
+    torch.manual_seed(0)
+
+
 @pytest.fixture(scope="session")
 def tiny_model() -> ModelConfig:
     return replace(TINY_MODEL, action_mode="residual")

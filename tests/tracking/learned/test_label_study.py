@@ -15,7 +15,13 @@ def test_label_spread_replans_from_the_same_state(short_clip):
     assert res["probes"] == 3 and res["seeds"] == 3  # windows 6, 12, 18 of the 1 s clip
     # Different random streams from one state give different first actions, but close ones.
     assert 0.0 < res["seed_std_rad"] < 0.2
-    assert res["mean_label_offset_rad"] >= 0.0 and res["warm_start_rad"] >= 0.0
+    # The search moves the labels off the nominal plan, and its warm start remembers that.
+    assert 0.001 < res["mean_label_offset_rad"] < 0.1 and 0.001 < res["warm_start_rad"] < 0.1
+    # Without search noise every stream gives the nominal plan: no spread, no offset, no memory.
+    calm = label_spread(short_clip, seeds=3, every=6,
+                        cfg=SamplingConfig(samples=4, threads=1, noise=0.0))
+    assert calm["probes"] == 3 and calm["seed_std_rad"] < 1e-9
+    assert calm["mean_label_offset_rad"] < 1e-6 and calm["warm_start_rad"] == 0.0
 
 
 def _data(tmp_path, tasks, labels):

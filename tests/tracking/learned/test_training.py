@@ -12,7 +12,8 @@ from freemotion.tracking.learned.train import RunOptions, Trainer, train
 def trained(tmp_path_factory, tiny_model, tiny_train, tasks):
     out = tmp_path_factory.mktemp("run") / "ck.pt"
     tr = Trainer(tasks, tiny_model, tiny_train, seed=0, config_name="tiny")
-    ev = train(tr, out, RunOptions(minutes=5.0, max_iters=2, eval_every=1))
+    # Bounded by iterations only (no wall-clock limit): a slow machine runs the same two.
+    ev = train(tr, out, RunOptions(minutes=math.inf, max_iters=2, eval_every=1))
     return out, tr, ev
 
 
@@ -27,7 +28,11 @@ def test_tiny_run_writes_checkpoint_logs_and_plot(trained):
     ck = load_checkpoint(out)
     assert ck["counters"]["iteration"] == 2
     assert ck["counters"]["env_steps"] >= 2 * 48
-    assert 0.0 <= ev["eval_success"] <= 1.0
+    # The evaluation's success rate is the share of its tasks tracked to the end, and the log
+    # keeps it with the iteration it was measured at.
+    assert set(ev["per_task"]) == {"ws@flat", "ws@terrain"}
+    assert ev["eval_success"] == np.mean(list(ev["per_task"].values()))
+    assert ck["history"][-1]["eval_success"] == ev["eval_success"]
     assert math.isfinite(ck["history"][-1]["world_loss"])
 
 
@@ -36,13 +41,22 @@ def test_checkpoint_tracks_a_short_clip_end_to_end(trained, short_clip):
     from freemotion.tracking.base import TrackResult
     from freemotion.tracking.registry import make_tracker
 
-    out, _, _ = trained
+    from freemotion.tracking.metrics import FAIL_DISTANCE, tracking_metrics
+
+    out, _, ev = trained
     trk = make_tracker("controlvae", policy=out)
     res = trk.track(short_clip, Scene.flat())
     assert isinstance(res, TrackResult)
     assert res.clip.num_frames >= 1 and res.clip.fps == short_clip.fps
     assert res.motion_s > 0 and res.wall_s > 0
-    assert res.success == (res.failed_frame is None)
+    # The tracker's verdict agrees with the independent PHC-style metrics of its clip, and with
+    # the trainer's own evaluation of the same checkpoint on the same task.
+    m = tracking_metrics(short_clip, res.clip)
+    assert res.success == m["success"] == ev["per_task"]["ws@flat"]
+    if res.success:
+        assert res.clip.num_frames == short_clip.num_frames and m["max_error_m"] <= FAIL_DISTANCE
+    else:
+        assert res.clip.num_frames <= res.failed_frame + 1 < short_clip.num_frames
     assert res.info["checkpoint"] == str(out) and res.info["action_mode"] == "residual"
 
 

@@ -1,0 +1,28 @@
+"""Suite-wide settings: the ``shared`` marker and the hypothesis profiles (see tests/README.md)."""
+
+from __future__ import annotations
+
+import pytest
+from hypothesis import HealthCheck, settings
+
+from tests.support.shared import require
+
+# Fixed examples in the suite (a failure reproduces on every run and machine); the "fuzz"
+# profile searches afresh with many more: pytest --hypothesis-profile=fuzz tests/commands.
+settings.register_profile("suite", max_examples=300, derandomize=True, deadline=None,
+                          print_blob=True)
+settings.register_profile("fuzz", max_examples=20_000, deadline=None, print_blob=True,
+                          suppress_health_check=[HealthCheck.too_slow])
+settings.load_profile("suite")
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    config.addinivalue_line(
+        "markers", "shared(name): needs the project's shared material 'cmu' (../shared/mocap/cmu) "
+                   "or 'paper'; skipped without it, failed with FREEMOTION_REQUIRE_SHARED=1")
+
+
+def pytest_runtest_setup(item: pytest.Item) -> None:
+    for mark in item.iter_markers("shared"):
+        for name in mark.args:
+            require(name)
