@@ -49,10 +49,12 @@ def test_checkpoint_tracks_a_short_clip_end_to_end(trained, short_clip):
     assert isinstance(res, TrackResult)
     assert res.clip.num_frames >= 1 and res.clip.fps == short_clip.fps
     assert res.motion_s > 0 and res.wall_s > 0
-    # The tracker's verdict agrees with the independent PHC-style metrics of its clip, and with
-    # the trainer's own evaluation of the same checkpoint on the same task.
+    # The tracker's verdict (tracked to the end) agrees with the independent PHC-style part of
+    # the metrics, and with the trainer's own evaluation of the same checkpoint on the same task;
+    # the metrics' success also asks for the posture bounds, which a tiny policy need not meet.
     m = tracking_metrics(short_clip, res.clip)
-    assert res.success == m["success"] == ev["per_task"]["ws@flat"]
+    assert res.success == m["tracked_to_end"] == ev["per_task"]["ws@flat"]
+    assert m["success"] == (m["tracked_to_end"] and m["within_bounds"])
     if res.success:
         assert res.clip.num_frames == short_clip.num_frames and m["max_error_m"] <= FAIL_DISTANCE
     else:
