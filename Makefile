@@ -7,7 +7,7 @@ STAMP := $(VENV)/.installed
 CONSTRAINTS ?= -c constraints/ci.txt
 export MUJOCO_GL ?= egl
 
-.PHONY: setup demo test bench clean
+.PHONY: setup demo lint test bench clean
 
 $(STAMP): pyproject.toml constraints/ci.txt
 	$(PYTHON) -m venv $(VENV)
@@ -20,7 +20,12 @@ demo: setup
 	rm -rf out/demo
 	$(VENV)/bin/freemotion generate "a person walks forward" --llm builtin --out out/demo
 
-test: setup
+# ruff (pyflakes, pycodestyle, isort, bugbear, pyupgrade) and mypy, configured in pyproject.toml.
+lint: setup
+	$(PY) -m ruff check freemotion tests
+	$(PY) -m mypy
+
+test: lint
 	$(PY) -m pytest -q -x -p no:cacheprovider
 
 bench: setup
