@@ -16,6 +16,7 @@ import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from freemotion.body.frames import agent_to_mj
 from freemotion.body.skeleton import END_SITES, SKELETON, Joint, Segment, Skeleton
@@ -69,8 +70,16 @@ def rest_layout(skeleton: Skeleton = SKELETON) -> RestLayout:
     return RestLayout(joints=joints, landmarks=marks)
 
 
-def _fmt(v) -> str:
+def _fmt(v: ArrayLike) -> str:
     return " ".join(f"{float(x):.6g}" for x in np.atleast_1d(v))
+
+
+def _end(joint: Joint, seg: Segment) -> str:
+    """The end landmark of a capsule or box segment (a sphere has none)."""
+    if seg.end is None:
+        raise ValueError(f"the {seg.kind} segment of {joint.name!r} needs an end landmark; "
+                         "only a sphere may leave it out")
+    return seg.end
 
 
 def _segment_geom(parent: ET.Element, joint: Joint, seg: Segment, layout: RestLayout,
@@ -87,12 +96,12 @@ def _segment_geom(parent: ET.Element, joint: Joint, seg: Segment, layout: RestLa
     if seg.kind == "sphere":
         attrs.update(type="sphere", pos=_fmt(a), size=_fmt(seg.radius))
     elif seg.kind == "capsule":
-        b = layout.landmarks[seg.end] - origin + agent_to_mj(np.asarray(seg.offset))
+        b = layout.landmarks[_end(joint, seg)] - origin + agent_to_mj(np.asarray(seg.offset))
         u = (b - a) / np.linalg.norm(b - a)
         a, b = a + seg.inset * u, b - seg.inset * u
         attrs.update(type="capsule", fromto=_fmt(np.concatenate([a, b])), size=_fmt(seg.radius))
     else:  # box spanning start -> end horizontally, between the given heights above the ground
-        b = layout.landmarks[seg.end] - origin
+        b = layout.landmarks[_end(joint, seg)] - origin
         z0, z1 = seg.z_range or (a[2] + origin[2] - 0.02, a[2] + origin[2] + 0.02)
         d = (b - a)[:2]
         yaw = float(np.arctan2(d[1], d[0]))

@@ -23,7 +23,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import Literal
+from typing import Literal, TypedDict
 
 import numpy as np
 
@@ -120,36 +120,53 @@ def _mirror_ranges(ranges: dict[str, tuple[float, float]]) -> dict[str, tuple[fl
     return out
 
 
-_LEG = {
-    "hip": dict(ranges={"x": (-30.0, 50.0), "y": (-125.0, 30.0), "z": (-45.0, 45.0)},
-                hinge_order="yxz", kp=500.0, kd=50.0, torque=400.0, mass=9.0),
-    "knee": dict(ranges={"x": (-5.0, 5.0), "y": (-5.0, 150.0), "z": (-20.0, 20.0)},
-                 hinge_order="yxz", kp=500.0, kd=50.0, torque=400.0, mass=3.2),
-    "ankle": dict(ranges={"x": (-25.0, 25.0), "y": (-35.0, 55.0), "z": (-25.0, 25.0)},
-                  hinge_order="yxz", kp=1000.0, kd=60.0, torque=300.0, mass=0.9),
-    "toes": dict(ranges={"x": (-5.0, 5.0), "y": (-60.0, 30.0), "z": (-5.0, 5.0)},
-                 hinge_order="yxz", kp=200.0, kd=20.0, torque=100.0, mass=0.2),
-}
-_ARM = {
-    "collar": dict(ranges={"x": (-15.0, 30.0), "y": (-15.0, 15.0), "z": (-25.0, 15.0)},
-                   hinge_order="xyz", kp=300.0, kd=30.0, torque=150.0, mass=1.0),
-    "shoulder": dict(ranges={"x": (-100.0, 160.0), "y": (-100.0, 100.0), "z": (-140.0, 60.0)},
-                     hinge_order="xyz", kp=300.0, kd=30.0, torque=150.0, mass=1.9),
-    "elbow": dict(ranges={"x": (-5.0, 5.0), "y": (-90.0, 90.0), "z": (-150.0, 5.0)},
-                  hinge_order="zyx", kp=200.0, kd=20.0, torque=100.0, mass=1.2),
-    "wrist": dict(ranges={"x": (-80.0, 70.0), "y": (-30.0, 30.0), "z": (-35.0, 25.0)},
-                  hinge_order="xzy", kp=60.0, kd=6.0, torque=40.0, mass=0.45),
-    "fingers": dict(ranges={"x": (-90.0, 20.0), "y": (-10.0, 10.0), "z": (-20.0, 20.0)},
-                    hinge_order="xzy", kp=20.0, kd=2.0, torque=15.0, mass=0.15),
-}
-_SPINE = dict(ranges={"x": (-20.0, 20.0), "y": (-25.0, 45.0), "z": (-30.0, 30.0)},
-              hinge_order="yxz", kp=800.0, kd=80.0, torque=500.0)
-_NECK = dict(ranges={"x": (-30.0, 30.0), "y": (-35.0, 45.0), "z": (-50.0, 50.0)},
-             hinge_order="yxz", kp=200.0, kd=20.0, torque=100.0)
+class _Drive(TypedDict):
+    """The keyword arguments of :class:`Joint` shared by a kind of joint (ranges, hinges, gains)."""
+
+    ranges: dict[str, tuple[float, float]]
+    hinge_order: str
+    kp: float
+    kd: float
+    torque: float
 
 
-def _side(kind: dict, side: str) -> dict:
-    d = dict(kind)
+class _LimbDrive(_Drive):
+    """A limb joint's :class:`_Drive` and its mass (kg), the same on both sides."""
+
+    mass: float
+
+
+_LEG: dict[str, _LimbDrive] = {
+    "hip": _LimbDrive(ranges={"x": (-30.0, 50.0), "y": (-125.0, 30.0), "z": (-45.0, 45.0)},
+                      hinge_order="yxz", kp=500.0, kd=50.0, torque=400.0, mass=9.0),
+    "knee": _LimbDrive(ranges={"x": (-5.0, 5.0), "y": (-5.0, 150.0), "z": (-20.0, 20.0)},
+                       hinge_order="yxz", kp=500.0, kd=50.0, torque=400.0, mass=3.2),
+    "ankle": _LimbDrive(ranges={"x": (-25.0, 25.0), "y": (-35.0, 55.0), "z": (-25.0, 25.0)},
+                        hinge_order="yxz", kp=1000.0, kd=60.0, torque=300.0, mass=0.9),
+    "toes": _LimbDrive(ranges={"x": (-5.0, 5.0), "y": (-60.0, 30.0), "z": (-5.0, 5.0)},
+                       hinge_order="yxz", kp=200.0, kd=20.0, torque=100.0, mass=0.2),
+}
+_ARM: dict[str, _LimbDrive] = {
+    "collar": _LimbDrive(ranges={"x": (-15.0, 30.0), "y": (-15.0, 15.0), "z": (-25.0, 15.0)},
+                         hinge_order="xyz", kp=300.0, kd=30.0, torque=150.0, mass=1.0),
+    "shoulder": _LimbDrive(ranges={"x": (-100.0, 160.0), "y": (-100.0, 100.0),
+                                   "z": (-140.0, 60.0)},
+                           hinge_order="xyz", kp=300.0, kd=30.0, torque=150.0, mass=1.9),
+    "elbow": _LimbDrive(ranges={"x": (-5.0, 5.0), "y": (-90.0, 90.0), "z": (-150.0, 5.0)},
+                        hinge_order="zyx", kp=200.0, kd=20.0, torque=100.0, mass=1.2),
+    "wrist": _LimbDrive(ranges={"x": (-80.0, 70.0), "y": (-30.0, 30.0), "z": (-35.0, 25.0)},
+                        hinge_order="xzy", kp=60.0, kd=6.0, torque=40.0, mass=0.45),
+    "fingers": _LimbDrive(ranges={"x": (-90.0, 20.0), "y": (-10.0, 10.0), "z": (-20.0, 20.0)},
+                          hinge_order="xzy", kp=20.0, kd=2.0, torque=15.0, mass=0.15),
+}
+_SPINE = _Drive(ranges={"x": (-20.0, 20.0), "y": (-25.0, 45.0), "z": (-30.0, 30.0)},
+                hinge_order="yxz", kp=800.0, kd=80.0, torque=500.0)
+_NECK = _Drive(ranges={"x": (-30.0, 30.0), "y": (-35.0, 45.0), "z": (-50.0, 50.0)},
+               hinge_order="yxz", kp=200.0, kd=20.0, torque=100.0)
+
+
+def _side(kind: _LimbDrive, side: str) -> _LimbDrive:
+    d = kind.copy()
     if side == "right":
         d["ranges"] = _mirror_ranges(d["ranges"])
     return d
@@ -297,6 +314,13 @@ class Skeleton:
             return self.joints[self.index[name]]
         except KeyError:
             raise KeyError(f"unknown joint {name!r}; joints are: {', '.join(self.names)}") from None
+
+    def parent_index(self, name: str) -> int:
+        """Index of joint ``name``'s parent; the pelvis (the root) has none."""
+        parent = self.joint(name).parent
+        if parent is None:
+            raise ValueError(f"{name} is the root joint and has no parent")
+        return self.index[parent]
 
     def part_joints(self, part: str) -> tuple[str, ...]:
         """Joints of a body part, proximal to distal."""

@@ -9,6 +9,7 @@ feet as support points. Latency is the wall time of :meth:`Poser.execute` on a p
 from __future__ import annotations
 
 import time
+from collections.abc import Iterator
 
 import numpy as np
 
@@ -22,6 +23,7 @@ from freemotion.commands.parse import format_command, parse_command
 from freemotion.commands.types import (
     CameraRotation,
     Command,
+    CommandKind,
     EndEffectorMovement,
     JointMovement,
     JointRoll,
@@ -48,7 +50,8 @@ def _stance() -> Pose:
     return pose
 
 
-def _cases(kind: str, n: int, rng: np.random.Generator, poser: Poser):
+def _cases(kind: CommandKind, n: int, rng: np.random.Generator,
+           poser: Poser) -> Iterator[tuple[Pose, str, Command]]:
     """Yield (start pose, body part, command) triples."""
     base = Pose.standing()
     limbs = {"left_leg": "left", "right_leg": "right", "left_arm": "left", "right_arm": "right"}
@@ -59,9 +62,11 @@ def _cases(kind: str, n: int, rng: np.random.Generator, poser: Poser):
             pc = catalog.find(part, kind)
             assert pc is not None
             joint = str(rng.choice(pc.choices))
-            chain = ((SKELETON.joint(joint).parent,) if kind == "joint_movement" else
+            parent = SKELETON.joint(joint).parent
+            assert parent is not None  # the catalog offers no pelvis here
+            chain = ((parent,) if kind == "joint_movement" else
                      SKELETON.chain(catalog.EFFECTOR_CHAIN_ROOT[joint], joint)[:-1])
-            target = _random_chain_pose(rng, base, chain)  # type: ignore[arg-type]
+            target = _random_chain_pose(rng, base, chain)
             i = SKELETON.index[joint]
             delta = mj_to_agent(poser.km.joint_positions(target)[i]
                                 - poser.km.joint_positions(base)[i])

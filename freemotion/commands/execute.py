@@ -29,6 +29,7 @@ from freemotion.commands.ik import PositionIK, Target, hinges_of
 from freemotion.commands.types import (
     CameraRotation,
     Command,
+    CommandKind,
     EndEffectorMovement,
     JointMovement,
     JointRoll,
@@ -44,7 +45,7 @@ REACHED_TOLERANCE_M = 1e-3
 class CommandReport:
     """What a command did. Positions are agent-frame metres; angles degrees."""
 
-    kind: str
+    kind: CommandKind
     requested: dict[str, list[float]] = field(default_factory=dict)
     reached: dict[str, list[float]] = field(default_factory=dict)
     residual_m: float = 0.0
@@ -61,7 +62,7 @@ class CommandReport:
 
     def to_text(self) -> str:
         """A short feedback paragraph for the MLLM."""
-        name = catalog.NAMES[self.kind]  # type: ignore[index]
+        name = catalog.NAMES[self.kind]
         lines = [f"{name} executed."]
         for j, target in self.requested.items():
             got = self.reached[j]
@@ -116,7 +117,7 @@ class Poser:
         out.extend(SKELETON.joints[i + 1].name for i in np.flatnonzero(diff))
         return out
 
-    def _target_report(self, kind: str, targets: list[Target], result_pose: Pose,
+    def _target_report(self, kind: CommandKind, targets: list[Target], result_pose: Pose,
                        iterations: int, limited: list[str], before: Pose) -> CommandReport:
         pos = self._positions(result_pose)
         requested = {t.joint: mj_to_agent(t.position).round(6).tolist() for t in targets}
@@ -147,13 +148,14 @@ class Poser:
         self.pose = pose
         return report
 
-    def _move(self, command: JointMovement | EndEffectorMovement, before: Pose):
+    def _move(self, command: JointMovement | EndEffectorMovement,
+              before: Pose) -> tuple[CommandReport, Pose]:
         if isinstance(command, JointMovement):
             joint = command.joint
             parent = SKELETON.joint(joint).parent
             if parent is None or parent == "pelvis":
                 raise CommandError(f"{joint} cannot be moved by rotating its parent")
-            chain = (parent,)
+            chain: tuple[str, ...] = (parent,)
         else:
             joint = command.effector
             root = catalog.EFFECTOR_CHAIN_ROOT.get(joint)
@@ -167,7 +169,8 @@ class Poser:
         return self._target_report(command.kind, [target], res.pose, res.iterations, res.limited,
                                    before), res.pose
 
-    def _pelvis(self, command: PelvisWithSupport | PelvisWithoutSupport, before: Pose):
+    def _pelvis(self, command: PelvisWithSupport | PelvisWithoutSupport,
+                before: Pose) -> tuple[CommandReport, Pose]:
         pos0 = self._positions(before)
         rot0 = self.km.body_rotations(before)
         pose = before.copy()
@@ -182,7 +185,7 @@ class Poser:
             rep.reached = {"pelvis": p}
             return rep, pose
         targets = [Target(s, pos0[SKELETON.index[s]].copy()) for s in command.support]
-        hinges = []
+        hinges: list[tuple[int, int]] = []
         for s in command.support:
             hinges += hinges_of(SKELETON.chain(catalog.SUPPORT_CHAIN_ROOT[s], s)[:-1])
         res = self.ik.solve(pose, targets, hinges)
@@ -198,7 +201,7 @@ class Poser:
     def _restore_world_rotation(self, pose: Pose, joint: str, world: np.ndarray) -> list[str]:
         """Set ``joint``'s hinges so its body has world rotation ``world`` (clamped)."""
         rots = self.km.body_rotations(pose)
-        parent = SKELETON.index[SKELETON.joint(joint).parent]  # type: ignore[index]
+        parent = SKELETON.parent_index(joint)
         local = rots[parent].T @ world
         return self._set_local(pose, joint, local)
 
@@ -210,7 +213,7 @@ class Poser:
         pose.angles[row] = clipped
         return [f"{joint}.{order[k]}" for k in np.flatnonzero(np.abs(clipped - angles) > 1e-9)]
 
-    def _roll(self, command: JointRoll, before: Pose):
+    def _roll(self, command: JointRoll, before: Pose) -> tuple[CommandReport, Pose]:
         joint = command.joint
         i = SKELETON.index[joint]
         km = self.km
@@ -223,7 +226,7 @@ class Poser:
         axis = (end - start) / np.linalg.norm(end - start)
         spin = Rotation.from_rotvec(np.radians(command.degrees) * axis).as_matrix()
         pose = before.copy()
-        parent = SKELETON.index[SKELETON.joint(joint).parent]  # type: ignore[index]
+        parent = SKELETON.parent_index(joint)
         limited = self._set_local(pose, joint, rots[parent].T @ spin @ rots[i])
         achieved = _twist_deg(km.body_rotations(pose)[i] @ rots[i].T, axis)
         rep = CommandReport(command.kind, moved_joints=self._moved(before, pose),

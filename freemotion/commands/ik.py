@@ -48,7 +48,7 @@ class IKResult:
 
 def hinges_of(joints: tuple[str, ...] | list[str]) -> list[tuple[int, int]]:
     """(row, column) indices into ``Pose.angles`` for all three hinges of each joint."""
-    out = []
+    out: list[tuple[int, int]] = []
     for name in joints:
         row = SKELETON.index[name] - 1
         if row < 0:
@@ -71,7 +71,8 @@ class PositionIK:
         self._affects_cache: dict[tuple, np.ndarray] = {}
 
     @staticmethod
-    def _count_limits(q, lo, hi, q0, mask=None) -> int:
+    def _count_limits(q: np.ndarray, lo: np.ndarray, hi: np.ndarray, q0: np.ndarray,
+                      mask: np.ndarray | None = None) -> int:
         hit = ((q <= lo + 1e-9) | (q >= hi - 1e-9)) & (np.abs(q - q0) > 1e-9)
         return int(np.sum(hit if mask is None else hit & mask))
 
@@ -91,15 +92,18 @@ class PositionIK:
         self._affects_cache[key] = out
         return out
 
-    def _evaluate(self, work: Pose, rows, cols, q, bodies, goal):
+    def _evaluate(self, work: Pose, rows: np.ndarray, cols: np.ndarray, q: np.ndarray,
+                  bodies: list[int], goal: np.ndarray) -> tuple[np.ndarray, float]:
+        """(targets, 3) position errors (m) and their sum of squares with hinges ``q`` set."""
         work.angles[rows, cols] = q
         self.km.layout.pose_to_qpos(work, self.km.data.qpos)
         mujoco.mj_kinematics(self.km.model, self.km.data)
         err = goal - self.km.data.xpos[bodies]
         return err, float(np.sum(err ** 2))
 
-    def _descend(self, work: Pose, rows, cols, q, lo, hi, bodies, goal, jnt_ids,
-                 max_iterations: int) -> tuple[np.ndarray, float, int]:
+    def _descend(self, work: Pose, rows: np.ndarray, cols: np.ndarray, q: np.ndarray,
+                 lo: np.ndarray, hi: np.ndarray, bodies: list[int], goal: np.ndarray,
+                 jnt_ids: np.ndarray, max_iterations: int) -> tuple[np.ndarray, float, int]:
         """Levenberg–Marquardt with step acceptance and a limit active set."""
         data = self.km.data
         affects = self._affects(bodies, jnt_ids)

@@ -17,7 +17,8 @@ from __future__ import annotations
 import json
 import math
 import re
-from typing import Any
+from collections.abc import Iterable
+from typing import Any, TypeGuard
 
 from freemotion.body.skeleton import SKELETON
 from freemotion.commands import catalog
@@ -26,6 +27,7 @@ from freemotion.commands.errors import CommandError
 from freemotion.commands.types import (
     CameraRotation,
     Command,
+    CommandKind,
     EndEffectorMovement,
     JointMovement,
     JointRoll,
@@ -129,12 +131,13 @@ def _check_angle(v: float, limit: float, label: str) -> None:
         raise CommandError(f"{label} {v:g} degrees is too large; use at most {limit:g} degrees")
 
 
-def build(kind: str, fields: dict[str, Any], part: str, number: int | None = None) -> Command:
+def build(kind: CommandKind, fields: dict[str, Any], part: str,
+          number: int | None = None) -> Command:
     """Build and validate a command of ``kind`` for ``part`` from already-extracted fields."""
-    command = catalog.find(part, kind)  # type: ignore[arg-type]
+    command = catalog.find(part, kind)
     if command is None:
         allowed = ", ".join(f"command{c.number} ({c.name})" for c in catalog.part_commands(part))
-        raise CommandError(f"{catalog.NAMES.get(kind, kind)} is not available for the {part}; "  # type: ignore[arg-type]
+        raise CommandError(f"{catalog.NAMES.get(kind, kind)} is not available for the {part}; "
                            f"available: {allowed}")
     if kind in ("joint_movement", "end_effector_movement"):
         joint = _check_choice(str(fields["joint"]), command, part)
@@ -198,6 +201,7 @@ def parse_command(text: str, part: str) -> Command:
     command = commands[number - 1]
     rest = stripped[m.end():]
     kind = command.kind
+    fields: dict[str, Any]
     if kind in ("joint_movement", "end_effector_movement"):
         fields = {"joint": _selected_joint(rest, command),
                   "movement": _vector(rest, "movement", command)}
@@ -231,6 +235,10 @@ _JSON_KEYS = {"joint", "effector", "movement", "rotation", "support", "support_p
               "degrees", "roll_degree", "rotate_degree", "command", "kind"}
 
 
+def _is_kind(name: object) -> TypeGuard[CommandKind]:
+    return isinstance(name, str) and name in catalog.NAMES
+
+
 def parse_json(data: Any, part: str) -> Command:
     """Parse a command given as a JSON object (see module docstring)."""
     if not isinstance(data, dict):
@@ -244,7 +252,7 @@ def parse_json(data: Any, part: str) -> Command:
             raise CommandError(f"command{n} does not exist for the {part}; use one of: "
                                f"{_allowed_text(part)}")
         kind = commands[n - 1].kind
-    elif isinstance(raw, str) and raw in catalog.NAMES:
+    elif _is_kind(raw):
         kind = raw
     else:
         raise CommandError(f"unknown command {raw!r}; kinds are: {', '.join(catalog.NAMES)}")
@@ -277,7 +285,7 @@ def format_command(command: Command, part: str) -> str:
     if c is None:
         raise CommandError(f"{catalog.NAMES[command.kind]} is not available for the {part}")
 
-    def v(x) -> str:
+    def v(x: Iterable[float]) -> str:
         return "[" + ", ".join(f"{a:g}" for a in x) + "]"
 
     if isinstance(command, JointMovement):

@@ -24,6 +24,7 @@ from dataclasses import dataclass, field
 from typing import Literal, Union
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 CommandKind = Literal[
     "joint_movement",
@@ -35,7 +36,7 @@ CommandKind = Literal[
 ]
 
 
-def _vec(v) -> tuple[float, float, float]:
+def _vec(v: ArrayLike) -> tuple[float, float, float]:
     a = np.asarray(v, dtype=float).reshape(3)
     return (float(a[0]), float(a[1]), float(a[2]))
 
