@@ -25,14 +25,15 @@ only from the environment or the config file, never from the command line.
 from __future__ import annotations
 
 import os
+import sys
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
-try:
+if sys.version_info >= (3, 11):
     import tomllib
-except ModuleNotFoundError:  # Python 3.10
-    import tomli as tomllib  # type: ignore[no-redef]
+else:  # Python 3.10: the same parser from PyPI
+    import tomli as tomllib
 
 from .errors import LLMConfigError
 from .redact import register_secret

@@ -34,9 +34,10 @@ from .base import ChatModel
 from .errors import LLMConfigError, LLMResponseError
 from .types import Completion, GenerationParams, Message
 
-__all__ = ["ReplyMode", "HumanModel", "DEFAULT_HUMAN_DIR"]
+__all__ = ["ReplyMode", "REPLY_MODES", "HumanModel", "DEFAULT_HUMAN_DIR"]
 
 ReplyMode = Literal["auto", "file", "stdin"]
+REPLY_MODES: tuple[ReplyMode, ...] = ("auto", "file", "stdin")
 
 #: Where ``human`` (without a folder) exchanges files: relative to the working directory.
 DEFAULT_HUMAN_DIR = Path("freemotion-human")
@@ -68,7 +69,7 @@ class HumanModel(ChatModel):
         console: Console | None = None,
         name: str | None = None,
     ) -> None:
-        if reply_mode not in ("auto", "file", "stdin"):
+        if reply_mode not in REPLY_MODES:
             raise LLMConfigError(f"human reply mode must be auto, file or stdin; got {reply_mode!r}")
         self.directory = Path(directory).expanduser()
         try:
@@ -197,8 +198,8 @@ class HumanModel(ChatModel):
         return text
 
 
-def _isatty(stream: object) -> bool:
+def _isatty(stream: TextIO | None) -> bool:
     try:
-        return bool(stream.isatty())  # type: ignore[attr-defined]
+        return stream is not None and bool(stream.isatty())
     except (AttributeError, ValueError, io.UnsupportedOperation):
         return False

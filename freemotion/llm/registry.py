@@ -181,12 +181,12 @@ def _replay(argument: str | None, config: LLMConfig) -> ChatModel:
 
 
 def _human(argument: str | None, config: LLMConfig) -> ChatModel:
-    from .human import DEFAULT_HUMAN_DIR, HumanModel
+    from .human import DEFAULT_HUMAN_DIR, REPLY_MODES, HumanModel
 
     mode = os.environ.get("FREEMOTION_HUMAN_REPLY", "auto").strip().lower() or "auto"
-    if mode not in ("auto", "file", "stdin"):
+    if mode not in REPLY_MODES:
         raise LLMConfigError(f"FREEMOTION_HUMAN_REPLY must be auto, file or stdin; got {mode!r}")
-    return HumanModel(Path(argument) if argument else DEFAULT_HUMAN_DIR, reply_mode=mode)  # type: ignore[arg-type]
+    return HumanModel(Path(argument) if argument else DEFAULT_HUMAN_DIR, reply_mode=mode)
 
 
 register_backend("openai", _openai, cacheable=True, usage="openai:MODEL")

@@ -27,11 +27,15 @@ from __future__ import annotations
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from freemotion.body.pose import Pose
 from freemotion.body.skeleton import SKELETON
+
+if TYPE_CHECKING:
+    from freemotion.body.kinematics import KinematicModel
 
 CLIP_FORMAT = "freemotion.clip/1"
 
@@ -138,10 +142,10 @@ class Clip:
             raise ClipError(f"{path}: cannot read clip: {e}") from None
 
 
-_KM = None
+_KM: KinematicModel | None = None  # built on first use: it loads MuJoCo
 
 
-def _shared_kinematics():
+def _shared_kinematics() -> KinematicModel:
     global _KM
     if _KM is None:
         from freemotion.body.kinematics import KinematicModel

@@ -58,5 +58,5 @@ def export_smpl(clip: Clip, path: str | Path) -> Path:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     with open(path, "wb") as f:
-        np.savez(f, **smpl_params(clip))
+        np.savez(f, **smpl_params(clip))  # type: ignore[arg-type]  # mypy maps ** onto allow_pickle
     return path

@@ -18,10 +18,15 @@ ground plane z = 0.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from freemotion.body.mjcf import rest_layout
 from freemotion.motion.clip import Clip
+
+if TYPE_CHECKING:
+    from freemotion.body.kinematics import KinematicModel
 
 #: Frame rate the metrics are computed at (the product's rate).
 METRIC_FPS = 20.0
@@ -35,10 +40,10 @@ GMD_SPEED_M_S = 0.5
 FOOT_POINTS = ("left_ankle", "left_toes", "right_ankle", "right_toes")
 TOE_JOINTS = ("left_toes", "right_toes")
 
-_KM = None
+_KM: KinematicModel | None = None  # built on first use: it loads MuJoCo
 
 
-def _kinematics():
+def _kinematics() -> KinematicModel:
     global _KM
     if _KM is None:
         from freemotion.body.kinematics import KinematicModel

@@ -175,7 +175,7 @@ def has_tpose_line(bvh: Bvh) -> bool:
         return False
     nz0 = np.count_nonzero(bvh.motion[0, other])
     nz1 = np.count_nonzero(bvh.motion[1, other])
-    return nz0 <= TPOSE_NONZERO_FRACTION * len(other) and nz1 > nz0
+    return bool(nz0 <= TPOSE_NONZERO_FRACTION * len(other) and nz1 > nz0)
 
 
 def _unit(v: np.ndarray) -> np.ndarray | None:
@@ -244,19 +244,23 @@ class _Rest:
         return None
 
 
+def _nearest_correction(k: list[np.ndarray | None], joint: int) -> np.ndarray:
+    """``K`` of ``joint`` or of its nearest mapped ancestor; the identity above the root."""
+    while joint >= 0:
+        kj = k[joint]
+        if kj is not None:
+            return kj
+        joint = SKELETON.parents[joint]
+    return np.eye(3)
+
+
 def rest_corrections(bvh: Bvh, idx: dict[str, int], conv: np.ndarray) -> list[np.ndarray | None]:
     """``K_j`` (3, 3) per our joint (None for joints the map leaves out); see the module doc."""
     rest = _Rest(bvh, idx, conv)
     k: list[np.ndarray | None] = [None] * len(SKELETON.names)
     spine_up = ["spine", "chest", "upper_chest", "neck", "head", "head_top"]
     for i, name in enumerate(SKELETON.names):
-        parent = SKELETON.parents[i]
-        kp = np.eye(3) if parent < 0 else k[parent]
-        if kp is None:  # walk up to the nearest mapped ancestor
-            a = parent
-            while a >= 0 and k[a] is None:
-                a = SKELETON.parents[a]
-            kp = np.eye(3) if a < 0 else k[a]
+        kp = _nearest_correction(k, SKELETON.parents[i])
         if name not in idx:
             continue
         if name in ("pelvis", "upper_chest"):
@@ -269,11 +273,11 @@ def rest_corrections(bvh: Bvh, idx: dict[str, int], conv: np.ndarray) -> list[np
                 across_ours = rest.ours[pair[0]] - rest.ours[pair[1]]
                 k[i] = _frame(up[1], across_src) @ _frame(up[0], across_ours).T
                 continue
-        pair = rest.src_dir(name, [SKELETON.bone_end(name)])
-        if pair is None:
+        dirs = rest.src_dir(name, [SKELETON.bone_end(name)])
+        if dirs is None:
             k[i] = kp
             continue
-        mine, src = pair
+        mine, src = dirs
         if name.endswith(("_ankle", "_toes")) and abs(src[1]) < FLAT_FOOT_MAX_SIN:
             # A foot stands flat in both rest poses once the leg above is straightened (its K
             # inherited): match its heading only. The ankle's height above the sole differs

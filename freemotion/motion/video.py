@@ -44,11 +44,13 @@ def _even(img: np.ndarray) -> np.ndarray:
 def _write_mp4(frames: Iterator[np.ndarray], path: Path, fps: float) -> None:
     import imageio.v2 as imageio
 
-    with imageio.get_writer(str(path), format="FFMPEG", mode="I", fps=fps, codec="libx264",
-                            pixelformat="yuv420p", macro_block_size=1,
-                            ffmpeg_log_level="error") as w:
+    # Not ``with get_writer(...) as w``: imageio's stubs type ``__enter__`` as the base class.
+    writer = imageio.get_writer(str(path), format="FFMPEG", mode="I", fps=fps, codec="libx264",
+                                pixelformat="yuv420p", macro_block_size=1,
+                                ffmpeg_log_level="error")
+    with writer:
         for img in frames:
-            w.append_data(_even(img))
+            writer.append_data(_even(img))
 
 
 def _write_gif(frames: Iterator[np.ndarray], path: Path, fps: float) -> None:

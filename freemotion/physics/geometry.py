@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 from typing import Literal
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from freemotion.body.mjcf import ModelParts
 
@@ -165,5 +166,5 @@ class SceneGeometry:
         return out
 
 
-def _fmt(v) -> str:
+def _fmt(v: ArrayLike) -> str:
     return " ".join(f"{float(x):.6g}" for x in np.atleast_1d(v))

@@ -15,11 +15,23 @@ geoms a model has (scene geom group only), for arbitrary geometry and for cross-
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Protocol
 
 import mujoco
 import numpy as np
 
 from freemotion.physics.geometry import SCENE_GEOM_GROUP
+
+if TYPE_CHECKING:
+    from freemotion.physics.sim import BodyState
+
+
+class HeightSource(Protocol):
+    """Anything with a ground height (a :class:`~freemotion.physics.scene.Scene`, its geometry)."""
+
+    def height(self, xy: np.ndarray) -> np.ndarray:
+        """(N,) ground height (m) under each world (x, y) of the (N, 2) ``xy``."""
+        ...
 
 
 @dataclass(frozen=True)
@@ -48,13 +60,13 @@ class HeightMap:
         return np.stack([pelvis_pos[0] + c * g[:, 0] - s * g[:, 1],
                          pelvis_pos[1] + s * g[:, 0] + c * g[:, 1]], axis=1)
 
-    def sample(self, scene, pelvis_pos: np.ndarray, heading: float) -> np.ndarray:
+    def sample(self, scene: HeightSource, pelvis_pos: np.ndarray, heading: float) -> np.ndarray:
         """(rows*cols,) terrain heights relative to the pelvis height (m) for ``scene`` (a
         :class:`~freemotion.physics.scene.Scene` or anything with ``height(xy)``)."""
         pelvis_pos = np.asarray(pelvis_pos, dtype=float)
         return scene.height(self.world_points(pelvis_pos, heading)) - pelvis_pos[2]
 
-    def sample_state(self, scene, state) -> np.ndarray:
+    def sample_state(self, scene: HeightSource, state: BodyState) -> np.ndarray:
         """:meth:`sample` at a world :class:`~freemotion.physics.sim.BodyState`'s pelvis."""
         return self.sample(scene, state.pos[0], heading_of_quat(state.quat[0]))
 

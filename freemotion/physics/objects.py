@@ -74,11 +74,13 @@ def _local(spec: ObjectSpec, p: tuple[float, float, float]) -> tuple[float, floa
     return (spec.xy[0] + c * p[0] - s * p[1], spec.xy[1] + s * p[0] + c * p[1], p[2])
 
 
-def _box(spec, part, centre, half, rgba) -> Primitive:
+def _box(spec: ObjectSpec, part: str, centre: tuple[float, float, float],
+         half: tuple[float, float, float], rgba: tuple[float, float, float, float]) -> Primitive:
     return Primitive(f"{spec.name}_{part}", "box", _local(spec, centre), half, spec.yaw, rgba)
 
 
-def _legs(spec, hx, hy, top) -> list[Primitive]:
+def _legs(spec: ObjectSpec, hx: float, hy: float, top: float) -> list[Primitive]:
+    """Four legs of height ``top`` (m) under a top of half sizes ``hx``, ``hy`` (m)."""
     out = []
     for k, (sx, sy) in enumerate(((1, 1), (1, -1), (-1, 1), (-1, -1))):
         out.append(_box(spec, f"leg{k}", (sx * (hx - _LEG), sy * (hy - _LEG), top / 2),

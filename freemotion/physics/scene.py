@@ -30,12 +30,15 @@ import json
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from freemotion.body.mjcf import ModelParts
 from freemotion.physics.geometry import SceneGeometry
+
+if TYPE_CHECKING:
+    from freemotion.physics.sim import BodyState
 
 SCENE_FORMAT = "freemotion.scene/1"
 SCENE_TYPES = ("flat", "terrain", "stepping_stones", "objects")
@@ -189,7 +192,7 @@ class Scene:
         """(N,) ground height under each (x, y) (m); see :meth:`SceneGeometry.height`."""
         return self.geometry.height(xy)
 
-    def fell_off(self, state) -> bool:
+    def fell_off(self, state: BodyState | np.ndarray) -> bool:
         """Whether the character has left the scene's support: any body below the kill plane, or
         (stepping stones) the pelvis below the top of the stone nearest to it by more than
         ``fall_margin``. ``state`` is a world :class:`~freemotion.physics.sim.BodyState` or a
@@ -211,6 +214,15 @@ def _range(p: dict, key: str) -> tuple[float, float]:
     if not (isinstance(v, (list, tuple)) and len(v) == 2 and v[0] <= v[1]):
         raise SceneError(f"stepping_stones param {key!r} must be a number or [lo, hi], got {v!r}")
     return float(v[0]), float(v[1])
+
+
+def _pair(v: Any, what: str) -> tuple[float, float]:
+    """``v`` as two floats, or a :class:`SceneError` naming ``what`` (e.g. "[length, width] in m")."""
+    try:
+        a, b = (float(x) for x in v)
+    except (TypeError, ValueError):
+        raise SceneError(f"{what}, got {v!r}") from None
+    return a, b
 
 
 def _build(kind: str, p: dict[str, Any], seed: int) -> SceneGeometry:
@@ -260,8 +272,8 @@ def _build(kind: str, p: dict[str, Any], seed: int) -> SceneGeometry:
                                         _range(p, "pitch_deg"), _range(p, "yaw_deg"))
         if any(d <= 0 for d, _, _ in steps):
             raise SceneError("stepping_stones distances d must be > 0")
-        size = tuple(float(v) for v in p["stone_size"])
-        start = tuple(float(v) for v in p["start_size"])
+        size = _pair(p["stone_size"], "stepping_stones stone_size must be [length, width] in m")
+        start = _pair(p["start_size"], "stepping_stones start_size must be [length, width] in m")
         offset = (start[0] - size[0]) / 2
         return stones.stones_geometry(stones.layout(steps, first_offset=offset),
                                       stone_size=size, start_size=start)
@@ -274,7 +286,7 @@ def _build(kind: str, p: dict[str, Any], seed: int) -> SceneGeometry:
             if not isinstance(o, dict) or "kind" not in o or "xy" not in o:
                 raise SceneError(f"objects[{i}] must be a mapping with at least kind and xy")
             specs.append(obj.ObjectSpec(o["kind"], o.get("name", f"{o['kind']}{i}"),
-                                        tuple(float(v) for v in o["xy"]),
+                                        _pair(o["xy"], f"objects[{i}] xy must be [x, y] in m"),
                                         float(np.radians(o.get("yaw_deg", 0.0))),
                                         dict(o.get("dims", {}))))
     else:

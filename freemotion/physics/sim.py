@@ -7,7 +7,7 @@ Frames: positions and velocities are in the MuJoCo world frame (+Z up) unless a
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
 import mujoco
 import numpy as np
@@ -26,6 +26,9 @@ from freemotion.physics.character import (
     build_model,
     substeps,
 )
+
+if TYPE_CHECKING:
+    from freemotion.physics.scene import Scene
 
 #: Any |qvel| above this (m/s or rad/s) is treated as an exploded simulation.
 MAX_ABS_QVEL = 200.0
@@ -72,9 +75,9 @@ class BodyState:
         full frame: positions relative to the pelvis, velocities rotated (not made relative)."""
         if self.frame != "world":
             raise ValueError(f"in_root_frame needs a world-frame state, this one is {self.frame!r}")
-        r_root = np.empty(9)
-        mujoco.mju_quat2Mat(r_root, self.quat[0])
-        r_root = r_root.reshape(3, 3)
+        flat = np.empty(9)
+        mujoco.mju_quat2Mat(flat, self.quat[0])
+        r_root = flat.reshape(3, 3)
         if heading_only:
             fwd = r_root[:, 0]
             yaw = float(np.arctan2(fwd[1], fwd[0]))
@@ -117,14 +120,14 @@ class Simulation:
     :class:`~freemotion.physics.scene.Scene`), the parts themselves, or ``None`` (a flat floor).
     """
 
-    def __init__(self, scene=None, *, timestep: float = SIM_TIMESTEP,
-                 control_hz: float = CONTROL_HZ):
+    def __init__(self, scene: Scene | ModelParts | None = None, *,
+                 timestep: float = SIM_TIMESTEP, control_hz: float = CONTROL_HZ):
         if scene is None:
             from freemotion.physics.scene import Scene
 
             scene = Scene.flat()
         parts = scene if isinstance(scene, ModelParts) else scene.parts()
-        self.scene = None if isinstance(scene, ModelParts) else scene
+        self.scene: Scene | None = None if isinstance(scene, ModelParts) else scene
         self.model = build_model(parts, timestep=timestep)
         self.data = mujoco.MjData(self.model)
         self.layout = QposLayout(self.model)

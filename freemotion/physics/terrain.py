@@ -6,6 +6,7 @@ around the start and its features begin at ``x = flat_start`` and run along +X.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -65,9 +66,9 @@ def steps(grid: TerrainGrid, *, height: float, width: float, count: int = 6,
     return np.broadcast_to(z[None, :], (len(ys), len(xs))).copy()
 
 
-def terrain_geometry(kind: str, grid: TerrainGrid, **params) -> SceneGeometry:
+def terrain_geometry(kind: str, grid: TerrainGrid, **params: float) -> SceneGeometry:
     """Scene geometry of a terrain ``kind`` (``rough``, ``slope``, ``steps``) with its params."""
-    makers = {"rough": rough, "slope": slope, "steps": steps}
+    makers: dict[str, Callable[..., np.ndarray]] = {"rough": rough, "slope": slope, "steps": steps}
     if kind not in makers:
         raise KeyError(kind)
     z = makers[kind](grid, **params)

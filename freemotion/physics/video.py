@@ -12,10 +12,15 @@ from __future__ import annotations
 
 from collections.abc import Callable, Iterator
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
+from freemotion.body.mjcf import ModelParts
 from freemotion.motion.clip import Clip
+
+if TYPE_CHECKING:
+    from freemotion.render import CameraState
 
 #: Default size of each half of the picture (pixels).
 DEFAULT_SIDE_PX = 384
@@ -27,8 +32,9 @@ class VideoError(ValueError):
     """A side-by-side video that cannot be made (bad size, frame rates that differ, no frames)."""
 
 
-def side_by_side_frames(reference: Clip, tracked: Clip, *, parts=None, width: int = DEFAULT_SIDE_PX,
-                        height: int = DEFAULT_SIDE_PX, camera=None,
+def side_by_side_frames(reference: Clip, tracked: Clip, *, parts: ModelParts | None = None,
+                        width: int = DEFAULT_SIDE_PX, height: int = DEFAULT_SIDE_PX,
+                        camera: CameraState | None = None,
                         max_frames: int | None = None) -> Iterator[np.ndarray]:
     """(height, 2 * width + GAP_PX, 3) uint8 frames: reference left, tracked right (see the
     module docstring). ``parts``: the scene's ModelParts (None: the renderer's own ground)."""
@@ -73,17 +79,20 @@ def write_video(frames: Iterator[np.ndarray], path: str | Path, fps: float) -> P
         return path
     import imageio.v2 as imageio
 
-    with imageio.get_writer(str(path), format="FFMPEG", mode="I", fps=fps, codec="libx264",
-                            pixelformat="yuv420p", macro_block_size=1,
-                            ffmpeg_log_level="error") as w:
+    # Not ``with get_writer(...) as w``: imageio's stubs type ``__enter__`` as the base class.
+    writer = imageio.get_writer(str(path), format="FFMPEG", mode="I", fps=fps, codec="libx264",
+                                pixelformat="yuv420p", macro_block_size=1,
+                                ffmpeg_log_level="error")
+    with writer:
         for f in frames:
             h, wd = f.shape[:2]
-            w.append_data(np.pad(f, ((0, h % 2), (0, wd % 2), (0, 0)), mode="edge"))
+            writer.append_data(np.pad(f, ((0, h % 2), (0, wd % 2), (0, 0)), mode="edge"))
     return path
 
 
-def export_side_by_side(reference: Clip, tracked: Clip, path: str | Path, *, parts=None,
-                        width: int = DEFAULT_SIDE_PX, height: int = DEFAULT_SIDE_PX, camera=None,
+def export_side_by_side(reference: Clip, tracked: Clip, path: str | Path, *,
+                        parts: ModelParts | None = None, width: int = DEFAULT_SIDE_PX,
+                        height: int = DEFAULT_SIDE_PX, camera: CameraState | None = None,
                         max_frames: int | None = None,
                         on_frame: Callable[[], None] | None = None) -> Path:
     """Render and write the side-by-side video of ``reference`` and ``tracked``; ``on_frame``

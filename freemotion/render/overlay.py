@@ -62,7 +62,8 @@ def _area(a: tuple, b: tuple) -> float:
     return max(w, 0.0) * max(h, 0.0)
 
 
-def _place(draw: ImageDraw.ImageDraw, font, stroke: int, lab: Label, r: float, size: int,
+def _place(draw: ImageDraw.ImageDraw, font: ImageFont.FreeTypeFont | ImageFont.ImageFont,
+           stroke: int, lab: Label, r: float, size: int,
            placed: list[tuple]) -> tuple[tuple, tuple[float, float], bool]:
     """The text box and anchor for ``lab``: right of the point, else left, above or below it,
     whichever overlaps the labels already placed the least (text never drifts away). The flag

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from freemotion.body.frames import GREEN_ARROW_MJ, RED_ARROW_MJ
 from freemotion.body.mjcf import ModelParts
@@ -99,7 +100,7 @@ class ArrowSpec:
                 (tail, tail + self.length * RED_ARROW_MJ, RED_RGBA, "+Z")]
 
 
-def _f(v) -> str:
+def _f(v: ArrayLike) -> str:
     return " ".join(f"{float(x):.6g}" for x in np.atleast_1d(v))
 
 

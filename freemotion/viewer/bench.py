@@ -5,6 +5,7 @@ from __future__ import annotations
 import tempfile
 import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -44,7 +45,7 @@ def bench_viewer(seconds: float = 10.0, fps: float = 20.0, browser: bool = False
                             title="bench")
         export_s = time.perf_counter() - t0
         one = write_viewer(Path(d) / "one.html", clips={"kinematic": kin})
-        result = {
+        result: dict[str, Any] = {
             "seconds": seconds, "fps": fps, "frames": kin.num_frames,
             "export_two_clips_s": round(export_s, 4),
             "html_bytes_two_clips": path.stat().st_size,

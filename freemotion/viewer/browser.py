@@ -17,6 +17,7 @@ import tempfile
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 #: Looked up in this order on PATH; ``FREEMOTION_CHROMIUM`` (a path) overrides.
 CHROMIUM_NAMES = ("chromium", "chromium-browser", "google-chrome", "google-chrome-stable")
@@ -90,7 +91,7 @@ class Browser:
         self._events: list[dict] = []
         return self
 
-    def __exit__(self, *exc) -> None:
+    def __exit__(self, *exc: object) -> None:
         try:
             self.call("Browser.close", timeout_s=5.0)
         except BrowserError:
@@ -192,8 +193,8 @@ class Page:
     browser: Browser
     session: str
 
-    def evaluate(self, expression: str):
-        """The value of a JavaScript expression (promises awaited)."""
+    def evaluate(self, expression: str) -> Any:
+        """The value of a JavaScript expression (promises awaited), as JSON gives it."""
         r = self.browser.call("Runtime.evaluate", {"expression": expression, "returnByValue": True,
                                                    "awaitPromise": True}, session=self.session)
         if "exceptionDetails" in r:
@@ -202,7 +203,7 @@ class Page:
                                f"{d.get('exception', {}).get('description') or d.get('text')}")
         return r.get("result", {}).get("value")
 
-    def wait_for(self, expression: str, timeout_s: float = 10.0, poll_s: float = 0.05):
+    def wait_for(self, expression: str, timeout_s: float = 10.0, poll_s: float = 0.05) -> Any:
         """Poll until ``expression`` is truthy; returns its value."""
         deadline = time.monotonic() + timeout_s
         while True:

@@ -24,6 +24,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
+from numpy.typing import ArrayLike  # noqa: E402
 from scipy.spatial.transform import Rotation  # noqa: E402
 
 from freemotion.body.frames import AGENT_FROM_MJ, mj_to_agent, rotmat_mj_to_agent  # noqa: E402
@@ -81,7 +82,7 @@ def b64_float32(a: np.ndarray) -> str:
     return base64.b64encode(np.ascontiguousarray(a, dtype="<f4").tobytes()).decode("ascii")
 
 
-def _r(v: np.ndarray | float) -> list[float] | float:
+def _r(v: ArrayLike) -> list[float] | float:
     return np.round(np.asarray(v, dtype=float), STATIC_DECIMALS).tolist()
 
 
@@ -139,7 +140,7 @@ def humanoid_geoms(model: mujoco.MjModel) -> list[list[dict]]:
     for b in _humanoid_body_ids(model):
         geoms = []
         for g in np.flatnonzero(model.geom_bodyid == b):
-            if not _visible(model, g):
+            if not _visible(model, int(g)):
                 continue
             local = Rotation.from_quat(model.geom_quat[g], scalar_first=True).as_matrix()
             geoms.append(_geom_record(model, int(g), mj_to_agent(model.geom_pos[g]),
