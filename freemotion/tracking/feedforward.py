@@ -24,13 +24,19 @@ wrench is simply left out (a physical reference has none there). Offsets are cli
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import mujoco
 import numpy as np
 
 from freemotion.body.kinematics import lowest_geom_point
 from freemotion.body.skeleton import SKELETON
 from freemotion.motion.clip import Clip
+from freemotion.physics.heightmap import HeightSource
 from freemotion.physics.sim import Simulation, clip_qvel
+
+if TYPE_CHECKING:
+    from freemotion.tracking.reference import Reference
 
 #: A reference foot is in contact when its lowest point is within this height of the ground (m)
 #: and its ankle moves slower than CONTACT_SPEED (m/s; a planted foot is still, a swing foot
@@ -58,8 +64,8 @@ def _frame_qpos(sim: Simulation, clip: Clip) -> np.ndarray:
     return np.stack([sim.qpos_of(p) for p in clip.poses()])
 
 
-def reference_torques(sim: Simulation, clip: Clip, scene=None) -> tuple[np.ndarray, np.ndarray,
-                                                                        np.ndarray]:
+def reference_torques(sim: Simulation, clip: Clip, scene: HeightSource | None = None
+                      ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Hinge torques (T, 23, 3) N m, hinge velocities (T, 23, 3) rad/s and foot contacts (T, 2)
     of ``clip`` at its frames (see the module docstring)."""
     m = sim.model
@@ -117,7 +123,8 @@ def reference_torques(sim: Simulation, clip: Clip, scene=None) -> tuple[np.ndarr
     return tau.reshape(T, 23, 3), qvel[:, hinge].reshape(T, 23, 3), contacts
 
 
-def feedforward_offsets(sim: Simulation, clip: Clip, scene=None) -> np.ndarray:
+def feedforward_offsets(sim: Simulation, clip: Clip,
+                        scene: HeightSource | None = None) -> np.ndarray:
     """(T, 23, 3) PD target offsets (rad) at ``clip``'s frames: ``(τ_ref + kv q̇_ref) / kp``,
     ``τ_ref`` clipped to the force ranges, offsets to ±:data:`MAX_OFFSET`."""
     tau, qd, _ = reference_torques(sim, clip, scene)
@@ -126,7 +133,7 @@ def feedforward_offsets(sim: Simulation, clip: Clip, scene=None) -> np.ndarray:
     return np.clip(force / kp, -MAX_OFFSET, MAX_OFFSET)
 
 
-def feedforward_at_steps(ref) -> np.ndarray:
+def feedforward_at_steps(ref: Reference) -> np.ndarray:
     """(steps + 1, 23, 3) :func:`feedforward_offsets` of a
     :class:`~freemotion.tracking.reference.Reference`'s clip at every simulation step (linear
     between frames, held past the clip's end)."""
@@ -138,7 +145,7 @@ def feedforward_at_steps(ref) -> np.ndarray:
     return out.reshape(len(times), 23, 3)
 
 
-def flight_steps(ref, min_duration: float = 0.0) -> np.ndarray:
+def flight_steps(ref: Reference, min_duration: float = 0.0) -> np.ndarray:
     """(steps + 1,) bool: whether neither foot of the reference is on the ground at each
     simulation step (nearest frame), keeping only flight phases of at least ``min_duration`` s
     (a jump's, not a running stride's; :func:`long_phases`)."""

@@ -175,7 +175,7 @@ def run_tracking(ref: Reference, policy: Policy, *, stop_on_failure: bool = True
         s = (w + 1) * ref.n_sub
         err = float(np.linalg.norm(d.xpos[ids] - ref.body_pos[s], axis=1).mean())
         back = rewind(sim, w, err) if rewind is not None and failed_step is None else None
-        if back is not None and 0 <= back <= w:
+        if back is not None and saved is not None and 0 <= back <= w:
             mujoco.mj_setState(m, d, saved[back], spec)
             mujoco.mj_forward(m, d)
             sim.control_step = back
@@ -202,7 +202,8 @@ def run_tracking(ref: Reference, policy: Policy, *, stop_on_failure: bool = True
                 {**ref.clip.meta, "tracker": name, "source_clip": ref.clip.meta.get("name", "")})
     failed_frame = None
     if failed_step is not None:
-        failed_frame = int(min(np.searchsorted(ref.frame_steps, failed_step), ref.clip.num_frames - 1))
+        failed_frame = min(int(np.searchsorted(ref.frame_steps, failed_step)),
+                           ref.clip.num_frames - 1)
     return TrackResult(clip=clip, success=failed_step is None, failed_frame=failed_frame,
                        reason=reason, wall_s=wall, motion_s=done_step * ref.dt,
                        info={**(info or {}), **({"rewinds": rewinds} if rewind else {})})

@@ -34,6 +34,7 @@ from __future__ import annotations
 
 import os
 from dataclasses import asdict, dataclass, field, replace
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -136,7 +137,7 @@ class SamplingTracker:
     name = "sampling"
 
     def __init__(self, config: SamplingConfig | None = None, *, stop_on_failure: bool = True,
-                 **overrides):
+                 **overrides: Any):
         cfg = config or SamplingConfig()
         if overrides:
             w = overrides.pop("weights", cfg.weights)
@@ -377,7 +378,7 @@ def knot_interpolation(windows: int, knots: int) -> np.ndarray:
     return out / out.sum(axis=1, keepdims=True)
 
 
-def _jsonable(d):
+def _jsonable(d: Any) -> Any:
     if isinstance(d, dict):
         return {k: _jsonable(v) for k, v in d.items()}
     return d

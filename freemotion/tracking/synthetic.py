@@ -13,6 +13,7 @@ Angles follow the skeleton's MuJoCo-frame hinges: hip ``y`` < 0 swings the thigh
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import numpy as np
 
@@ -86,8 +87,8 @@ def keyframe_clip(keys: list[Key], fps: float = 20.0, name: str = "") -> Clip:
         poses.append(pose)
     # Put the lowest point of the first frame on the ground.
     low = km.lowest_point(poses[0])
-    for p in poses:
-        p.root_pos[2] -= low
+    for frame in poses:
+        frame.root_pos[2] -= low
     return Clip.from_poses(poses, fps, {"name": name, "source": "freemotion.tracking.synthetic"})
 
 
@@ -128,5 +129,8 @@ def squat(seconds: float = 3.0, depth_deg: float = 60.0, fps: float = 20.0) -> C
     return keyframe_clip(keys, fps, "squat")
 
 
-SYNTHETIC_CLIPS = {"standing": standing, "weight_shift": weight_shift,
-                   "stepping_in_place": stepping_in_place, "squat": squat}
+#: Clip makers by name; each takes its own length argument first (seconds or cycles) and
+#: ``fps``, and called with none gives its default clip at 20 fps.
+SYNTHETIC_CLIPS: dict[str, Callable[..., Clip]] = {
+    "standing": standing, "weight_shift": weight_shift, "stepping_in_place": stepping_in_place,
+    "squat": squat}

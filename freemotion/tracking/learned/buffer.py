@@ -9,6 +9,8 @@ oldest transitions are overwritten once ``capacity`` is reached.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+
 import numpy as np
 
 from freemotion.tracking.learned.collect import EpisodeResult
@@ -62,7 +64,7 @@ class ReplayBuffer:
                                                   + np.arange(length)[None])
         mask &= idx < self.size if self.size < self.capacity else True
         mask = np.cumprod(mask, axis=1).astype(np.float32)
-        out = {k: v[idx] for k, v in self.data.items()}
+        out: dict[str, np.ndarray] = {k: v[idx] for k, v in self.data.items()}
         out["mask"] = mask
         out["task"] = self.index["task"][start]
         out["frame"] = self.index["frame"][start]
@@ -70,12 +72,12 @@ class ReplayBuffer:
 
     # --- saving ------------------------------------------------------------------------
     def state_dict(self) -> dict[str, np.ndarray]:
-        d = {k: v[:self.size] for k, v in self.data.items()}
+        d: dict[str, np.ndarray] = {k: v[:self.size] for k, v in self.data.items()}
         d.update({f"i_{k}": v[:self.size] for k, v in self.index.items()})
         d["meta"] = np.array([self.capacity, self.size, self.head, self.episodes])
         return d
 
-    def load_state_dict(self, d) -> None:
+    def load_state_dict(self, d: Mapping[str, np.ndarray]) -> None:
         cap, size, head, episodes = (int(x) for x in d["meta"])
         size = min(size, self.capacity)
         for k in self.data:

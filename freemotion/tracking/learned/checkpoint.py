@@ -26,6 +26,7 @@ from __future__ import annotations
 import os
 import tempfile
 import zipfile
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -39,8 +40,9 @@ class TrackingCheckpointError(ValueError):
     """A checkpoint that cannot be used; the message says what is wrong and what was expected."""
 
 
-def atomic_write(path: Path, write) -> None:
-    """Call ``write(tmp_path)`` and move the result over ``path`` (same folder, atomic)."""
+def atomic_write(path: Path, write: Callable[[Path], object]) -> None:
+    """Call ``write(tmp_path)`` (its return value is ignored) and move the result over ``path``
+    (same folder, atomic)."""
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     os.close(fd)
@@ -68,7 +70,7 @@ def save_buffer(path: str | Path, state: dict[str, np.ndarray]) -> Path:
 
     def write(p: Path) -> None:
         with open(p, "wb") as f:
-            np.savez(f, **state)
+            np.savez(f, **state)  # type: ignore[arg-type]  # mypy maps ** onto allow_pickle
 
     atomic_write(out, write)
     return out

@@ -12,7 +12,9 @@ processes (each with its own simulations, torch on one thread).
 from __future__ import annotations
 
 import multiprocessing as mp
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import Any, TypeVar
 
 import mujoco
 import numpy as np
@@ -72,8 +74,8 @@ def act(policy: Policy, state: np.ndarray, hm: np.ndarray, target: np.ndarray,
     if sample:
         gen = torch.Generator().manual_seed(int((rng or np.random.default_rng()).integers(2**31)))
         z = z + policy.cfg.posterior_std * torch.randn(z.shape, generator=gen)
-    a, _ = decode_action(policy, obs, z, t(base))
-    a = a.numpy()
+    a_t, _ = decode_action(policy, obs, z, t(base))
+    a = a_t.numpy()
     if noise > 0:
         a = a + (rng or np.random.default_rng()).normal(0.0, noise, a.shape)
         a = np.clip(a, ACT_LO.numpy(), ACT_HI.numpy())
@@ -208,7 +210,10 @@ def run_episodes(policy: Policy, tasks: list[Task], episodes: list[Episode], *,
 
 
 # --- worker processes -----------------------------------------------------------------------
-_W: dict = {}
+_W: dict[str, Any] = {}
+#: A :meth:`Collector.map` job and its result.
+J = TypeVar("J")
+R = TypeVar("R")
 
 
 def _init_worker(task_specs: list[dict], model_cfg: dict) -> None:
@@ -218,7 +223,7 @@ def _init_worker(task_specs: list[dict], model_cfg: dict) -> None:
     _W["pool"] = SimPool()
 
 
-def _apply(args: tuple):
+def _apply(args: tuple[Callable[[dict[str, Any], J], R], J]) -> R:
     fn, job = args
     return fn(_W, job)
 
@@ -248,7 +253,8 @@ class Collector:
             self._procs = ctx.Pool(workers, initializer=_init_worker,
                                    initargs=([t.spec() for t in tasks], asdict(model_cfg)))
 
-    def run(self, policy: Policy, episodes: list[Episode], **kwargs) -> list[EpisodeResult]:
+    def run(self, policy: Policy, episodes: list[Episode],
+            **kwargs: Any) -> list[EpisodeResult]:
         if self._procs is None:
             return run_episodes(policy, self.tasks, episodes, pool=self.pool, **kwargs)
         sd = {k: v.detach().cpu() for k, v in policy.state_dict().items()}
@@ -260,7 +266,7 @@ class Collector:
             out += res
         return out
 
-    def map(self, fn, jobs: list) -> list:
+    def map(self, fn: Callable[[dict[str, Any], J], R], jobs: Sequence[J]) -> list[R]:
         """``[fn(state, job) for job in jobs]``, spread over the workers (or in this process).
         ``fn`` is a module-level function; ``state`` is its process's dict of ``tasks``,
         ``policy`` (to load weights into) and simulation ``pool``, which persists between calls

@@ -17,13 +17,13 @@ discount, loss weights) is the paper's.
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass, field, replace
-from typing import Literal
+from typing import Any, Literal
 
 ActionMode = Literal["absolute", "residual", "feedforward"]
 #: absolute: the decoder outputs PD targets (the paper's); residual: offsets to the reference's
 #: targets; feedforward: offsets to the reference's targets plus the inverse-dynamics feed-forward
 #: offsets the sampling tracker plans around (freemotion.tracking.feedforward).
-ACTION_MODES = ("absolute", "residual", "feedforward")
+ACTION_MODES: tuple[ActionMode, ...] = ("absolute", "residual", "feedforward")
 
 
 @dataclass(frozen=True)
@@ -136,5 +136,5 @@ def train_config_from_dict(d: dict) -> TrainConfig:
     return TrainConfig(**d)
 
 
-def to_dict(cfg) -> dict:
+def to_dict(cfg: ModelConfig | TrainConfig) -> dict[str, Any]:
     return asdict(cfg)

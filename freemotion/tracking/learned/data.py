@@ -10,8 +10,10 @@ maps in the task's scene.
 from __future__ import annotations
 
 import hashlib
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -19,6 +21,9 @@ from freemotion.motion.clip import Clip
 from freemotion.physics.character import CONTROL_HZ
 from freemotion.physics.scene import Scene
 from freemotion.tracking.learned.features import pack_state, state_height_maps
+
+if TYPE_CHECKING:
+    from freemotion.physics.sim import Simulation
 
 CLIP_SUFFIXES = (".npz", ".bvh")
 
@@ -46,7 +51,7 @@ def pad_clip(clip: Clip, min_frames: int) -> Clip:
                 {**clip.meta, "padded_frames": k})
 
 
-def reference_states(clip: Clip, sim) -> np.ndarray:
+def reference_states(clip: Clip, sim: Simulation) -> np.ndarray:
     """(T, 24, 13) world body states of every frame (finite-difference velocities)."""
     out = np.empty((clip.num_frames, 24, 13), dtype=np.float32)
     for i in range(clip.num_frames):
@@ -100,7 +105,7 @@ class Task:
 
     @classmethod
     def build(cls, clip: Clip, scene: Scene | None = None, *, min_frames: int = 1,
-              name: str = "", sim=None) -> "Task":
+              name: str = "", sim: Simulation | None = None) -> "Task":
         from freemotion.physics.sim import Simulation
 
         scene = scene if scene is not None else Scene.flat()
@@ -129,7 +134,7 @@ class Task:
                    d["ref_angles"], d["frames"], d.get("ref_ff"))
 
 
-def window_feedforward(sim, clip: Clip, scene: Scene) -> np.ndarray:
+def window_feedforward(sim: Simulation, clip: Clip, scene: Scene) -> np.ndarray:
     """(T, 69) float32 feed-forward offsets (rad) of the window ending at each frame of the
     control-rate ``clip``: the mean of the offsets at its two ends, as the sampling tracker
     takes them at the window's middle (:func:`freemotion.tracking.feedforward.feedforward_offsets`)."""
@@ -140,7 +145,7 @@ def window_feedforward(sim, clip: Clip, scene: Scene) -> np.ndarray:
     return (0.5 * (off + prev)).astype(np.float32)
 
 
-def find_clips(paths: list[str | Path]) -> list[Path]:
+def find_clips(paths: Sequence[str | Path]) -> list[Path]:
     """Clip files (``.npz``, ``.bvh``) named or inside the named folders (sorted, recursive)."""
     out: list[Path] = []
     for p in map(Path, paths):

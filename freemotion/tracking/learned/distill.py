@@ -85,7 +85,8 @@ class Distiller:
             return
         path = self.data_path(ckpt)
         tmp = path.with_name(path.name + ".tmp.npz")
-        np.savez(tmp, **{k: np.stack(v) for k, v in self.data.items()})
+        arrays = {k: np.stack(v) for k, v in self.data.items()}
+        np.savez(tmp, **arrays)  # type: ignore[arg-type]  # mypy maps ** onto allow_pickle
         tmp.replace(path)
 
     def load(self, ckpt: str | Path) -> int:

@@ -35,11 +35,15 @@ frame; ``v' = v + R_h Δv``, ``ω' = ω + R_h Δω``, ``p' = p + v' dt``, ``q' =
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 import torch
 
-from freemotion.physics.heightmap import HeightMap
+from freemotion.physics.heightmap import HeightMap, HeightSource
+
+if TYPE_CHECKING:
+    from freemotion.physics.sim import BodyState
 
 N_BODIES = 24
 STATE_DIM = 13
@@ -57,7 +61,7 @@ TARGET_EXTRA = 5
 _EPS = 1e-8
 
 
-def pack_state(body_state) -> np.ndarray:
+def pack_state(body_state: BodyState) -> np.ndarray:
     """(24, 13) float32 array of a world :class:`~freemotion.physics.sim.BodyState`."""
     return np.concatenate([body_state.pos, body_state.quat, body_state.lin_vel,
                            body_state.ang_vel], axis=1).astype(np.float32)
@@ -174,7 +178,7 @@ def delta_local(state: torch.Tensor, next_state: torch.Tensor) -> torch.Tensor:
 
 
 # --- height maps (numpy; scene dependent) ---------------------------------------------------
-def height_maps(scene, pelvis: np.ndarray, cos_sin: np.ndarray) -> np.ndarray:
+def height_maps(scene: HeightSource, pelvis: np.ndarray, cos_sin: np.ndarray) -> np.ndarray:
     """(N, 121) height maps for N pelvis positions (N, 3) and headings given as (N, 2) cos, sin."""
     g = HEIGHT_MAP.local_grid()  # 121, 2
     c, s = cos_sin[:, :1], cos_sin[:, 1:2]
@@ -185,7 +189,7 @@ def height_maps(scene, pelvis: np.ndarray, cos_sin: np.ndarray) -> np.ndarray:
     return (h - pelvis[:, 2:3]).astype(np.float32)
 
 
-def state_height_maps(scene, states: np.ndarray) -> np.ndarray:
+def state_height_maps(scene: HeightSource, states: np.ndarray) -> np.ndarray:
     """(N, 121) height maps of (N, 24, 13) numpy states."""
     st = torch.as_tensor(np.asarray(states, dtype=np.float32))
     h = heading(st)

@@ -31,8 +31,10 @@ from freemotion.tracking.learned.data import Task
 
 
 def label_spread(clip: Clip, scene: Scene | None = None, *, seeds: int = 6, every: int = 5,
-                 cfg: SamplingConfig = SamplingConfig()) -> dict:
-    """See the module docstring. Means over the probed windows, in rad."""
+                 cfg: SamplingConfig | None = None) -> dict:
+    """See the module docstring (``cfg``: the sampling tracker's, default its defaults). Means
+    over the probed windows, in rad."""
+    cfg = cfg if cfg is not None else SamplingConfig()
     scene = scene if scene is not None else Scene.flat()
     task = Task.build(clip, scene)
     ref = Reference(clip, scene)

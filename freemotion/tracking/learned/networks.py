@@ -33,6 +33,11 @@ ACTION_DIM = 69
 class Normalizer(nn.Module):
     """Fixed affine normaliser ``(x - mean) / std`` (buffers, saved in the state dict)."""
 
+    # Buffers (registered in __init__), declared for the type checker.
+    mean: torch.Tensor
+    std: torch.Tensor
+    fitted: torch.Tensor
+
     def __init__(self, dim: int):
         super().__init__()
         self.register_buffer("mean", torch.zeros(dim))
@@ -84,8 +89,10 @@ class Posterior(nn.Module):
         super().__init__()
         n_in = OBS_DIM + OBS_DIM + TARGET_EXTRA + HM_DIM
         self.net = mlp(n_in, cfg.encoder_hidden, cfg.encoder_layers, cfg.latent)
+        last = self.net[-1]
+        assert isinstance(last, nn.Linear)
         with torch.no_grad():
-            self.net[-1].weight.mul_(0.1)  # start near the prior (small KL)
+            last.weight.mul_(0.1)  # start near the prior (small KL)
 
     def forward(self, obs_n: torch.Tensor, target_n: torch.Tensor, hm_n: torch.Tensor
                 ) -> torch.Tensor:

@@ -17,6 +17,7 @@ import torch
 
 from freemotion.motion.clip import Clip
 from freemotion.physics.scene import Scene
+from freemotion.physics.sim import Simulation
 from freemotion.tracking.reference import Reference, run_tracking
 from freemotion.tracking.base import Progress, TrackResult
 from freemotion.tracking.learned.checkpoint import TrackingCheckpointError, load_checkpoint, load_state
@@ -73,7 +74,7 @@ class ControlVAETracker:
         last = task.num_frames - 1
         base = task.action_base(self.policy.cfg.action_mode)
 
-        def policy(sim, window: int) -> np.ndarray:
+        def policy(sim: Simulation, window: int) -> np.ndarray:
             s = pack_state(sim.state())[None]
             hm = state_height_maps(scene, s)
             f = min(window + 1, last)

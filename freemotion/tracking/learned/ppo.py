@@ -42,7 +42,7 @@ import torch
 from torch import nn
 
 from freemotion.tracking.sampling import noise_scale
-from freemotion.physics.sim import SimulationDiverged
+from freemotion.physics.sim import Simulation, SimulationDiverged
 from freemotion.tracking.learned.checkpoint import TrackingCheckpointError
 from freemotion.tracking.learned.collect import (ACT_HI, ACT_LO, Collector, EpisodeResult,
                                          policy_inputs, start_episode)
@@ -135,7 +135,8 @@ def std_scale() -> np.ndarray:
     return np.maximum(noise_scale().reshape(-1), 0.05)
 
 
-def _mean_action(policy: Policy, st, hm, tg, tg_hm, base) -> tuple[torch.Tensor, torch.Tensor]:
+def _mean_action(policy: Policy, st: torch.Tensor, hm: torch.Tensor, tg: torch.Tensor,
+                 tg_hm: torch.Tensor, base: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
     """(unclipped mean PD targets, posterior residual) for raw input tensors."""
     obs, tgt = policy_inputs(st, hm, tg, tg_hm)
     mu, res = policy.latent(obs, tgt, hm)
@@ -156,7 +157,7 @@ class _Env:
     task: int
     start: int
     frame: int
-    sim: object
+    sim: Simulation
     state: np.ndarray
     hm: np.ndarray
     errors: list[float]
@@ -250,8 +251,7 @@ def rollout(W: dict, job: tuple) -> dict:
                 ended.append((e.task, e.start, list(e.errors), failed))
                 pool.put(task, e.sim)
                 env_list[i] = begin()
-    out["ended"] = ended
-    return out
+    return {**out, "ended": ended}
 
 
 # --- the trainer ------------------------------------------------------------------------------

@@ -503,9 +503,12 @@ def _best_so_far(out: Path) -> tuple[float, float] | None:
     if not p.is_file():
         return None
     try:
-        return tuple(load_checkpoint(p).get("eval_score", ()))  # type: ignore[return-value]
+        score = load_checkpoint(p).get("eval_score")
     except TrackingCheckpointError:
         return None
+    if not isinstance(score, (list, tuple)) or len(score) != 2:  # no usable score: no best yet
+        return None
+    return float(score[0]), float(score[1])
 
 
 def _keep_best(trainer: Trainer, out: Path, ev: dict,
@@ -513,7 +516,7 @@ def _keep_best(trainer: Trainer, out: Path, ev: dict,
     """Save the networks as ``<stem>.best.pt`` when ``ev`` beats ``best`` (success rate first,
     then lower MPJPE); returns the best score."""
     score = _score(ev)
-    if best is None or len(best) != 2 or score > tuple(best):
+    if best is None or score > best:
         save_checkpoint(best_path(out), trainer.checkpoint(
             optimizers=False, extra={"eval_score": list(score), "eval": {
                 k: v for k, v in ev.items() if k != "per_task"}}))
