@@ -255,16 +255,17 @@ class Collector:
 
     def run(self, policy: Policy, episodes: list[Episode],
             **kwargs: Any) -> list[EpisodeResult]:
+        """:func:`run_episodes` over the workers; one result per episode, in their order."""
         if self._procs is None:
             return run_episodes(policy, self.tasks, episodes, pool=self.pool, **kwargs)
         sd = {k: v.detach().cpu() for k, v in policy.state_dict().items()}
         chunks = [episodes[i::self.workers] for i in range(self.workers)]
         seed = int(kwargs.pop("seed", 0))
         jobs = [(sd, c, {**kwargs, "seed": seed + 7919 * i}) for i, c in enumerate(chunks) if c]
-        out: list[EpisodeResult] = []
-        for res in self._procs.map(_work, jobs):
-            out += res
-        return out
+        per_chunk = self._procs.map(_work, jobs)
+        # Episode k went to chunk k % workers at place k // workers (only trailing chunks are
+        # empty): put each result back at its episode's place.
+        return [per_chunk[k % self.workers][k // self.workers] for k in range(len(episodes))]
 
     def map(self, fn: Callable[[dict[str, Any], J], R], jobs: Sequence[J]) -> list[R]:
         """``[fn(state, job) for job in jobs]``, spread over the workers (or in this process).
