@@ -41,7 +41,7 @@ class ModelParts:
     worldbody_xml: str = ""
     extra_xml: str = ""
 
-    def __add__(self, other: "ModelParts") -> "ModelParts":
+    def __add__(self, other: ModelParts) -> ModelParts:
         return ModelParts(self.asset_xml + other.asset_xml,
                           self.worldbody_xml + other.worldbody_xml,
                           self.extra_xml + other.extra_xml)
@@ -181,7 +181,7 @@ def humanoid_xml(
     ET.SubElement(default, "joint", {"armature": "0.02", "damping": "1", "limited": "true"})
     ET.SubElement(default, "geom", {"condim": "3", "friction": "1.0 0.01 0.001",
                                     "solref": "0.015 1", "solimp": "0.9 0.99 0.002"})
-    asset = ET.SubElement(root, "asset")
+    ET.SubElement(root, "asset")  # an empty <asset />, filled with the parts' assets below
     world = ET.SubElement(root, "worldbody")
     act = ET.SubElement(root, "actuator") if actuators else None
     _add_body(world, skeleton.joints[0], skeleton, layout, act)

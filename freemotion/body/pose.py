@@ -68,7 +68,7 @@ class Pose:
 
     # --- construction -------------------------------------------------------------------
     @classmethod
-    def rest(cls, root_height: float | None = None) -> "Pose":
+    def rest(cls, root_height: float | None = None) -> Pose:
         """The T-pose of the SMPL template, soles on the ground (z = 0)."""
         from freemotion.body.mjcf import rest_layout
 
@@ -76,7 +76,7 @@ class Pose:
         return cls(np.array([0.0, 0.0, h]), np.array([1.0, 0.0, 0.0, 0.0]))
 
     @classmethod
-    def standing(cls) -> "Pose":
+    def standing(cls) -> Pose:
         """Default standing pose: legs straight, feet flat on the ground, arms relaxed at the
         sides (shoulders lowered 75°, elbows slightly bent), facing +X in the MuJoCo world."""
         pose = cls.rest()
@@ -86,7 +86,7 @@ class Pose:
         pose.set_joint("right_elbow", {"z": math.radians(10.0)})
         return pose
 
-    def copy(self) -> "Pose":
+    def copy(self) -> Pose:
         return Pose(self.root_pos.copy(), self.root_quat.copy(), self.angles.copy())
 
     # --- per-joint access ---------------------------------------------------------------
@@ -133,7 +133,7 @@ class Pose:
         return rotmat_mj_to_agent(mats)
 
     @classmethod
-    def from_local_rotations_agent(cls, rotations: np.ndarray, root_pos_agent: np.ndarray) -> "Pose":
+    def from_local_rotations_agent(cls, rotations: np.ndarray, root_pos_agent: np.ndarray) -> Pose:
         """Inverse of :meth:`local_rotations_agent` (plus the root position in the agent frame).
 
         Rotations outside a joint's Euler range are represented by the nearest Euler triple;
@@ -180,7 +180,7 @@ class Pose:
         }
 
     @classmethod
-    def from_dict(cls, data: dict) -> "Pose":
+    def from_dict(cls, data: dict) -> Pose:
         if not isinstance(data, dict):
             raise PoseError("a pose must be a JSON object")
         fmt = data.get("format", POSE_FORMAT)
@@ -214,7 +214,7 @@ class Pose:
         return text
 
     @classmethod
-    def from_json(cls, text_or_path: str | Path) -> "Pose":
+    def from_json(cls, text_or_path: str | Path) -> Pose:
         p = Path(text_or_path) if not str(text_or_path).lstrip().startswith("{") else None
         try:
             text = p.read_text() if p is not None else str(text_or_path)

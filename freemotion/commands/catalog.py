@@ -14,7 +14,7 @@ prompt shows; the parser reads the same definitions.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import cache
 
 from freemotion.body.skeleton import BODY_PART_ORDER, SKELETON
 from freemotion.commands.types import CommandKind
@@ -138,7 +138,7 @@ def _choices(part: str, kind: CommandKind) -> tuple[str, ...]:
     return ()
 
 
-@lru_cache(maxsize=None)
+@cache
 def part_commands(part: str) -> tuple[PartCommand, ...]:
     """The numbered commands of a body part (paper order)."""
     if part not in BODY_PART_ORDER:

@@ -110,7 +110,7 @@ class PositionIK:
         err, cost = self._evaluate(work, rows, cols, q, bodies, goal)
         lam = 1e-2
         it = 0
-        for it in range(1, max_iterations + 1):
+        for it in range(1, max_iterations + 1):  # noqa: B007 - the count is returned
             if np.sqrt(np.max(np.sum(err ** 2, axis=1))) < POSITION_TOLERANCE:
                 break
             points = data.xpos[bodies].copy()
@@ -207,5 +207,5 @@ class PositionIK:
         moved = np.abs(q - pose.angles[rows, cols]) > 1e-9
         at_limit = ((q <= lo + 1e-9) | (q >= hi - 1e-9)) & moved
         limited = [f"{SKELETON.joints[r + 1].name}.{SKELETON.joints[r + 1].hinge_order[c]}"
-                   for r, c, flag in zip(rows, cols, at_limit) if flag]
+                   for r, c, flag in zip(rows, cols, at_limit, strict=True) if flag]
         return IKResult(work, residuals, it, limited)

@@ -113,7 +113,7 @@ def _support(text: str) -> tuple[str, ...]:
 
 def _check_choice(name: str, command: PartCommand, part: str) -> str:
     if name not in command.choices:
-        where = (f"not a joint of the humanoid" if name not in SKELETON.index
+        where = ("not a joint of the humanoid" if name not in SKELETON.index
                  else f"not available to command{command.number} ({command.name}) for the {part}")
         raise CommandError(f"{name!r} is {where}; choose one of: {', '.join(command.choices)}")
     return name

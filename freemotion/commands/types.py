@@ -21,7 +21,7 @@ Conventions written down once:
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Literal, Union
+from typing import Literal
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -112,5 +112,5 @@ class CameraRotation:
     kind: CommandKind = field(default="camera_rotation", init=False)
 
 
-Command = Union[JointMovement, EndEffectorMovement, PelvisWithSupport, PelvisWithoutSupport,
-                JointRoll, CameraRotation]
+Command = (JointMovement | EndEffectorMovement | PelvisWithSupport | PelvisWithoutSupport
+           | JointRoll | CameraRotation)

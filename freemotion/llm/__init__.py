@@ -4,7 +4,8 @@ This package knows nothing of motion, bodies or agents. The pieces::
 
     from freemotion.llm import create_model, resolve_config, Message, GenerationParams
 
-    config, source = resolve_config(cli_llm=None)          # CLI > $FREEMOTION_LLM > config file > builtin
+    # CLI > $FREEMOTION_LLM > config file > builtin
+    config, source = resolve_config(cli_llm=None)
     model = create_model(config.spec, config=config)         # cached unless config.cache is off
     answer = model.complete([Message("user", "hi", images=(png,))], GenerationParams(temperature=0))
 

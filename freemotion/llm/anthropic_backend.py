@@ -56,7 +56,11 @@ def _blocks(message: Message) -> list[dict[str, Any]]:
     blocks: list[dict[str, Any]] = [
         {
             "type": "image",
-            "source": {"type": "base64", "media_type": "image/png", "data": base64.b64encode(png).decode("ascii")},
+            "source": {
+                "type": "base64",
+                "media_type": "image/png",
+                "data": base64.b64encode(png).decode("ascii"),
+            },
         }
         for png in message.images
     ]
@@ -113,7 +117,9 @@ class AnthropicChatModel(ChatModel):
         retry_max_delay_s: float | None = None,
     ) -> None:
         if not model:
-            raise LLMConfigError("an Anthropic model spec needs a model name, e.g. anthropic:claude-sonnet-4-5")
+            raise LLMConfigError(
+                "an Anthropic model spec needs a model name, e.g. anthropic:claude-sonnet-4-5"
+            )
         self.model = model
         self.name = name or f"anthropic:{model}"
         self.base_url = check_base_url(
@@ -140,8 +146,14 @@ class AnthropicChatModel(ChatModel):
     def complete(self, messages: Sequence[Message], params: GenerationParams) -> Completion:
         system, turns = to_anthropic_request(messages)
         if not turns:
-            raise LLMResponseError("nothing to send to Anthropic: the conversation has no user or assistant text")
-        request: dict[str, Any] = {"model": self.model, "messages": turns, "max_tokens": params.max_tokens}
+            raise LLMResponseError(
+                "nothing to send to Anthropic: the conversation has no user or assistant text"
+            )
+        request: dict[str, Any] = {
+            "model": self.model,
+            "messages": turns,
+            "max_tokens": params.max_tokens,
+        }
         if system:
             request["system"] = system
         if params.temperature is not None and SDK_TAKES_TEMPERATURE:
@@ -163,7 +175,8 @@ class AnthropicChatModel(ChatModel):
             ) from None
         except ValueError as exc:  # the body is not JSON (json.JSONDecodeError) or not the schema
             raise LLMResponseError(
-                f"the Anthropic server at {self.base_url} sent a body that is not a JSON message: {describe(exc)}"
+                f"the Anthropic server at {self.base_url} sent a body that is not a JSON message: "
+                f"{describe(exc)}"
             ) from None
         latency = time.perf_counter() - started
         attempts = int(getattr(raw, "retries_taken", 0) or 0) + 1
@@ -179,13 +192,15 @@ class AnthropicChatModel(ChatModel):
             texts = [block.text for block in blocks if getattr(block, "type", None) == "text"]
         except (AttributeError, TypeError) as exc:
             raise LLMResponseError(
-                f"{where} sent something that is not a message ({describe(exc)}); it began: {str(response)[:200]!r}"
+                f"{where} sent something that is not a message ({describe(exc)}); it began: "
+                f"{str(response)[:200]!r}"
             ) from None
         text = "".join(t for t in texts if isinstance(t, str))
         stop_reason = getattr(response, "stop_reason", None)
         if not text.strip():
             raise LLMResponseError(
-                f"{where} sent an empty answer for model {self.model!r} (stop_reason={stop_reason!r})"
+                f"{where} sent an empty answer for model {self.model!r} "
+                f"(stop_reason={stop_reason!r})"
             )
         return sdk_completion(text, response, model=self.model,
                               usage_keys=("input_tokens", "output_tokens"), latency_s=latency,

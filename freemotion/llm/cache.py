@@ -22,7 +22,8 @@ _ENTRY_VERSION = 1
 
 
 def default_cache_dir() -> Path:
-    """``$FREEMOTION_CACHE_DIR``, else ``$XDG_CACHE_HOME/freemotion/llm``, else ``~/.cache/freemotion/llm``."""
+    """``$FREEMOTION_CACHE_DIR``, else ``$XDG_CACHE_HOME/freemotion/llm``, else
+    ``~/.cache/freemotion/llm``."""
     explicit = os.environ.get("FREEMOTION_CACHE_DIR")
     if explicit:
         return Path(explicit).expanduser()
@@ -48,7 +49,8 @@ class CachedModel(ChatModel):
     def __init__(self, inner: ChatModel, directory: Path | str | None = None) -> None:
         self.inner = inner
         self.name = inner.name
-        self.directory = Path(directory).expanduser() if directory is not None else default_cache_dir()
+        self.directory = (Path(directory).expanduser() if directory is not None
+                          else default_cache_dir())
 
     def path_for(self, key: str) -> Path:
         """Where the entry for fingerprint *key* lives."""

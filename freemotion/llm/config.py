@@ -81,14 +81,17 @@ class LLMConfig:
         if self.timeout_s <= 0:
             raise LLMConfigError(f"timeout_s must be positive; got {self.timeout_s!r}")
         if not isinstance(self.max_retries, int) or self.max_retries < 0:
-            raise LLMConfigError(f"max_retries must be a non-negative integer; got {self.max_retries!r}")
+            raise LLMConfigError(
+                f"max_retries must be a non-negative integer; got {self.max_retries!r}"
+            )
         if self.cache_dir is not None and not isinstance(self.cache_dir, Path):
             object.__setattr__(self, "cache_dir", Path(self.cache_dir).expanduser())
         register_secret(self.api_key)
 
 
 def config_file_path() -> Path:
-    """``$FREEMOTION_CONFIG``, else ``$XDG_CONFIG_HOME/freemotion/config.toml``, else ``~/.config/…``."""
+    """``$FREEMOTION_CONFIG``, else ``$XDG_CONFIG_HOME/freemotion/config.toml``, else
+    ``~/.config/…``."""
     explicit = os.environ.get("FREEMOTION_CONFIG")
     if explicit:
         return Path(explicit).expanduser()
@@ -126,14 +129,18 @@ def _typed(path: Path, key: str, value: Any, kinds: tuple[type, ...], what: str)
     return value
 
 
-def _spec_from_env_or_file(cli_llm: str | None, document: dict[str, Any], path: Path) -> tuple[str, str]:
+def _spec_from_env_or_file(
+    cli_llm: str | None, document: dict[str, Any], path: Path
+) -> tuple[str, str]:
     if cli_llm and cli_llm.strip():
         return cli_llm.strip(), "cli"
     env = os.environ.get("FREEMOTION_LLM", "").strip()
     if env:
         return env, "env FREEMOTION_LLM"
     if "llm" in document:
-        spec = _typed(path, "llm", document["llm"], (str,), 'a model spec string such as "openai:gpt-4o"')
+        spec = _typed(
+            path, "llm", document["llm"], (str,), 'a model spec string such as "openai:gpt-4o"'
+        )
         if spec.strip():
             return spec.strip(), f"config file {path}"
     return DEFAULT_SPEC, "default"
@@ -160,11 +167,15 @@ def resolve_config(cli_llm: str | None, cli_no_cache: bool = False) -> tuple[LLM
 
     config = LLMConfig(spec=spec)
     if "llm_cache" in document:
-        config = replace(config, cache=_typed(path, "llm_cache", document["llm_cache"], (bool,), "true or false"))
+        cache = _typed(path, "llm_cache", document["llm_cache"], (bool,), "true or false")
+        config = replace(config, cache=cache)
     if "llm_cache_dir" in document:
-        cache_dir = _typed(path, "llm_cache_dir", document["llm_cache_dir"], (str,), "a path string")
+        cache_dir = _typed(
+            path, "llm_cache_dir", document["llm_cache_dir"], (str,), "a path string"
+        )
         config = replace(config, cache_dir=Path(cache_dir).expanduser())
-    if cli_no_cache or os.environ.get("FREEMOTION_NO_CACHE", "").strip().lower() in ("1", "true", "yes"):
+    no_cache_env = os.environ.get("FREEMOTION_NO_CACHE", "").strip().lower()
+    if cli_no_cache or no_cache_env in ("1", "true", "yes"):
         config = replace(config, cache=False)
 
     prefix = spec.split(":", 1)[0].strip().lower()
@@ -183,8 +194,12 @@ def _apply_table(config: LLMConfig, table: dict[str, Any], prefix: str, path: Pa
             if not os.environ.get(env_names.get(key, ""), ""):  # the environment wins
                 updates[key] = value or None
     if "timeout_s" in table:
-        timeout = _typed(path, f"{prefix}.timeout_s", table["timeout_s"], (int, float), "a number of seconds")
+        timeout = _typed(
+            path, f"{prefix}.timeout_s", table["timeout_s"], (int, float), "a number of seconds"
+        )
         updates["timeout_s"] = float(timeout)
     if "max_retries" in table:
-        updates["max_retries"] = _typed(path, f"{prefix}.max_retries", table["max_retries"], (int,), "an integer")
+        updates["max_retries"] = _typed(
+            path, f"{prefix}.max_retries", table["max_retries"], (int,), "an integer"
+        )
     return replace(config, **updates)

@@ -30,5 +30,7 @@ def check_base_url(base_url: str, where: str) -> str:
     try:
         parts.port  # noqa: B018 - raises on a bad port
     except ValueError:
-        raise LLMConfigError(f"the base URL {base_url!r} has an invalid port; fix {where}") from None
+        raise LLMConfigError(
+            f"the base URL {base_url!r} has an invalid port; fix {where}"
+        ) from None
     return base_url.strip().rstrip("/")

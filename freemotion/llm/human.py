@@ -70,12 +70,16 @@ class HumanModel(ChatModel):
         name: str | None = None,
     ) -> None:
         if reply_mode not in REPLY_MODES:
-            raise LLMConfigError(f"human reply mode must be auto, file or stdin; got {reply_mode!r}")
+            raise LLMConfigError(
+                f"human reply mode must be auto, file or stdin; got {reply_mode!r}"
+            )
         self.directory = Path(directory).expanduser()
         try:
             self.directory.mkdir(parents=True, exist_ok=True)
         except OSError as exc:
-            raise LLMConfigError(f"cannot create the human exchange folder {self.directory}: {exc}") from None
+            raise LLMConfigError(
+                f"cannot create the human exchange folder {self.directory}: {exc}"
+            ) from None
         self.input_stream = input_stream
         if reply_mode == "auto":
             stream = input_stream if input_stream is not None else sys.stdin
@@ -90,7 +94,11 @@ class HumanModel(ChatModel):
         self._lock = threading.Lock()  # one question at a time, even from several threads
 
     def _last_request_number(self) -> int:
-        numbers = [int(m.group(1)) for p in self.directory.iterdir() if (m := _REQUEST_PATTERN.match(p.name))]
+        numbers = [
+            int(m.group(1))
+            for p in self.directory.iterdir()
+            if (m := _REQUEST_PATTERN.match(p.name))
+        ]
         return max(numbers, default=0)
 
     def request_path(self, number: int) -> Path:
@@ -109,7 +117,10 @@ class HumanModel(ChatModel):
         started = time.perf_counter()
         self._write_request(number, messages, params)
         self._show(number, messages)
-        text = self._read_file_reply(number) if self.reply_mode == "file" else self._read_stdin_reply(number)
+        if self.reply_mode == "file":
+            text = self._read_file_reply(number)
+        else:
+            text = self._read_stdin_reply(number)
         self._shown = list(messages)
         return Completion(
             text=text,
@@ -123,10 +134,13 @@ class HumanModel(ChatModel):
         )
 
     # -- writing the request -----------------------------------------------------------------
-    def _write_request(self, number: int, messages: Sequence[Message], params: GenerationParams) -> None:
+    def _write_request(
+        self, number: int, messages: Sequence[Message], params: GenerationParams
+    ) -> None:
         lines = [
             f"# FreeMotion request {number:04d}",
-            f"# generation: temperature={params.temperature} seed={params.seed} max_tokens={params.max_tokens}",
+            f"# generation: temperature={params.temperature} seed={params.seed} "
+            f"max_tokens={params.max_tokens}",
             f"# reply: {self._how_to_reply(number)}",
             "",
         ]
@@ -145,7 +159,9 @@ class HumanModel(ChatModel):
         try:
             self.request_path(number).write_text("\n".join(lines), encoding="utf-8")
         except OSError as exc:
-            raise LLMResponseError(f"cannot write the request {self.request_path(number)}: {exc}") from None
+            raise LLMResponseError(
+                f"cannot write the request {self.request_path(number)}: {exc}"
+            ) from None
 
     def _how_to_reply(self, number: int) -> str:
         if self.reply_mode == "file":
@@ -162,7 +178,9 @@ class HumanModel(ChatModel):
                 title += f" · {len(message.images)} image(s) in {self.directory}"
             # Text objects, not markup strings: prompts are full of [brackets].
             self.console.print(Panel(Text(message.text), title=title, title_align="left"))
-        self.console.print(Text(f"→ {self._how_to_reply(number)}  (full request: {self.request_path(number)})"))
+        self.console.print(
+            Text(f"→ {self._how_to_reply(number)}  (full request: {self.request_path(number)})")
+        )
 
     # -- reading the reply -------------------------------------------------------------------
     def _read_file_reply(self, number: int) -> str:
@@ -193,7 +211,10 @@ class HumanModel(ChatModel):
             lines.append(line)
         text = "\n".join(lines).strip("\n")
         if not text.strip():
-            raise LLMResponseError(f"no reply was typed for request {number:04d} (input ended or the reply was empty)")
+            raise LLMResponseError(
+                f"no reply was typed for request {number:04d} "
+                "(input ended or the reply was empty)"
+            )
         self.reply_path(number).write_text(text + "\n", encoding="utf-8")
         return text
 

@@ -1,4 +1,5 @@
-"""OpenAI and OpenAI-compatible chat servers (vLLM, LM Studio, llama.cpp, Ollama, OpenRouter, Azure v1).
+"""OpenAI and OpenAI-compatible chat servers (vLLM, LM Studio, llama.cpp, Ollama, OpenRouter,
+Azure v1).
 
 Everything goes through the official ``openai`` SDK. Images travel as base64 PNG data URLs in
 ``image_url`` content parts, after the message text.
@@ -89,7 +90,9 @@ def to_openai_messages(messages: Sequence[Message]) -> list[dict[str, Any]]:
         parts: list[dict[str, Any]] = []
         if message.text:
             parts.append({"type": "text", "text": message.text})
-        parts.extend({"type": "image_url", "image_url": {"url": _data_url(png)}} for png in message.images)
+        parts.extend(
+            {"type": "image_url", "image_url": {"url": _data_url(png)}} for png in message.images
+        )
         converted.append({"role": message.role, "content": parts})
     return converted
 
@@ -143,8 +146,9 @@ class OpenAIChatModel(ChatModel):
         if not key:
             if is_openai_host(self.base_url):
                 raise LLMConfigError(
-                    f"no API key for {self.name}: set {key_hint}; or, for a local OpenAI-compatible "
-                    "server, set its base URL (OPENAI_BASE_URL or base_url in the [openai] table)"
+                    f"no API key for {self.name}: set {key_hint}; or, for a local "
+                    "OpenAI-compatible server, set its base URL (OPENAI_BASE_URL or base_url in "
+                    "the [openai] table)"
                 )
             key = DUMMY_API_KEY
         client_class = with_delay_cap(openai.OpenAI, retry_max_delay_s)
@@ -156,7 +160,9 @@ class OpenAIChatModel(ChatModel):
         )
         # The official API wants max_completion_tokens (max_tokens is deprecated there and
         # refused by reasoning models); compatible servers mostly know only max_tokens.
-        self._max_tokens_field = "max_completion_tokens" if is_openai_host(self.base_url) else "max_tokens"
+        self._max_tokens_field = (
+            "max_completion_tokens" if is_openai_host(self.base_url) else "max_tokens"
+        )
 
     def complete(self, messages: Sequence[Message], params: GenerationParams) -> Completion:
         request: dict[str, Any] = {
@@ -176,8 +182,8 @@ class OpenAIChatModel(ChatModel):
             raise self._translate(exc) from None
         except ValueError as exc:  # the body is not JSON (json.JSONDecodeError) or not the schema
             raise LLMResponseError(
-                f"the {self.provider} server at {self.base_url} sent a body that is not a JSON chat "
-                f"completion: {describe(exc)}"
+                f"the {self.provider} server at {self.base_url} sent a body that is not a JSON "
+                f"chat completion: {describe(exc)}"
             ) from None
         latency = time.perf_counter() - started
         attempts = int(getattr(raw, "retries_taken", 0) or 0) + 1
@@ -212,7 +218,8 @@ class OpenAIChatModel(ChatModel):
         stop_reason = getattr(choice, "finish_reason", None)
         if not isinstance(text, str) or not text.strip():
             raise LLMResponseError(
-                f"{where} sent an empty answer for model {self.model!r} (finish_reason={stop_reason!r})"
+                f"{where} sent an empty answer for model {self.model!r} "
+                f"(finish_reason={stop_reason!r})"
             )
         return sdk_completion(text, response, model=self.model,
                               usage_keys=("prompt_tokens", "completion_tokens"), latency_s=latency,

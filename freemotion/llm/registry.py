@@ -19,9 +19,18 @@ from .cache import CachedModel
 from .config import LLMConfig
 from .errors import LLMConfigError
 
-__all__ = ["BackendFactory", "Backend", "register_backend", "unregister_backend", "backends", "parse_spec", "create_model"]
+__all__ = [
+    "BackendFactory",
+    "Backend",
+    "register_backend",
+    "unregister_backend",
+    "backends",
+    "parse_spec",
+    "create_model",
+]
 
-#: Builds a model from the spec's argument (the text after the first ``:``, or ``None``) and the config.
+#: Builds a model from the spec's argument (the text after the first ``:``, or ``None``) and the
+#: config.
 BackendFactory = Callable[[str | None, LLMConfig], ChatModel]
 
 _PREFIX_PATTERN = re.compile(r"^[a-z][a-z0-9_.-]*$")
@@ -49,16 +58,22 @@ _backends: dict[str, Backend] = {}
 _lock = threading.Lock()
 
 
-def register_backend(prefix: str, factory: BackendFactory, *, cacheable: bool = False, usage: str | None = None) -> None:
-    """Make specs starting with ``prefix`` (``prefix`` or ``prefix:ARG``) build models with *factory*.
+def register_backend(
+    prefix: str, factory: BackendFactory, *, cacheable: bool = False, usage: str | None = None
+) -> None:
+    """Make specs starting with ``prefix`` (``prefix`` or ``prefix:ARG``) build models with
+    *factory*.
 
     Registering a prefix again replaces the earlier backend (so re-imports are harmless).
 
     Raises:
-        LLMConfigError: *prefix* is not lower-case letters, digits, ``_ . -`` starting with a letter.
+        LLMConfigError: *prefix* is not lower-case letters, digits, ``_ . -`` starting with a
+            letter.
     """
     if not _PREFIX_PATTERN.match(prefix):
-        raise LLMConfigError(f"a backend prefix must match {_PREFIX_PATTERN.pattern}; got {prefix!r}")
+        raise LLMConfigError(
+            f"a backend prefix must match {_PREFIX_PATTERN.pattern}; got {prefix!r}"
+        )
     with _lock:
         _backends[prefix] = Backend(prefix, factory, cacheable, usage or prefix)
 
@@ -76,12 +91,15 @@ def backends() -> dict[str, Backend]:
 
 
 def parse_spec(spec: str) -> tuple[str, str | None]:
-    """Split ``"prefix:argument"`` into ``("prefix", "argument")``; ``"prefix"`` gives ``("prefix", None)``.
+    """Split ``"prefix:argument"`` into ``("prefix", "argument")``; ``"prefix"`` gives
+    ``("prefix", None)``.
 
     Only the first ``:`` splits, so arguments may hold colons (``replay:C:/runs/a``).
     """
     if not isinstance(spec, str) or not spec.strip():
-        raise LLMConfigError(f"an LLM spec must be a non-empty string such as openai:gpt-4o; got {spec!r}")
+        raise LLMConfigError(
+            f"an LLM spec must be a non-empty string such as openai:gpt-4o; got {spec!r}"
+        )
     prefix, sep, argument = spec.strip().partition(":")
     return prefix.strip().lower(), (argument.strip() or None) if sep else None
 
@@ -111,8 +129,12 @@ def create_model(spec: str | None = None, *, config: LLMConfig | None = None) ->
     prefix, argument = parse_spec(spec)
     backend = backends().get(prefix)
     if backend is None:
-        hint = " (builtin is registered by freemotion.agents: import it first)" if prefix == "builtin" else ""
-        raise LLMConfigError(f"unknown LLM backend {prefix!r} in spec {spec!r}{hint}; allowed: {_allowed()}")
+        hint = ""
+        if prefix == "builtin":
+            hint = " (builtin is registered by freemotion.agents: import it first)"
+        raise LLMConfigError(
+            f"unknown LLM backend {prefix!r} in spec {spec!r}{hint}; allowed: {_allowed()}"
+        )
     model = backend.factory(argument, config)
     model.name = f"{prefix}:{argument}" if argument is not None else prefix
     if backend.cacheable and config.cache:
@@ -158,7 +180,9 @@ def _ollama(argument: str | None, config: LLMConfig) -> ChatModel:
         **_transport(config),
         provider="Ollama",
         base_url_hint="OLLAMA_HOST or base_url in the [ollama] table of the config file",
-        key_hint="api_key in the [ollama] table of the FreeMotion config file (Ollama itself needs none)",
+        key_hint=(
+            "api_key in the [ollama] table of the FreeMotion config file (Ollama itself needs none)"
+        ),
     )
 
 

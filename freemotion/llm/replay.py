@@ -64,13 +64,17 @@ class ReplayModel(ChatModel):
         LLMConfigError: the transcript is missing, unreadable, or has a bad response line.
     """
 
-    def __init__(self, directory: Path | str, *, strict: bool = True, name: str | None = None) -> None:
+    def __init__(
+        self, directory: Path | str, *, strict: bool = True, name: str | None = None
+    ) -> None:
         given = Path(directory).expanduser()
         self.path = given if given.suffix == ".jsonl" else given / TRANSCRIPT_NAME
         self.strict = strict
         self.name = name or f"replay:{directory}"
         self._records = self._load(self.path)
-        self._specs = list(dict.fromkeys(r["model_spec"] for r in self._records if r.get("model_spec")))
+        self._specs = list(
+            dict.fromkeys(r["model_spec"] for r in self._records if r.get("model_spec"))
+        )
         self._by_fingerprint: dict[str, list[int]] = {}
         for index, record in enumerate(self._records):
             self._by_fingerprint.setdefault(record["fingerprint"], []).append(index)
@@ -95,9 +99,11 @@ class ReplayModel(ChatModel):
                 raise LLMConfigError(f"{path} line {number} is not JSON: {exc}") from None
             if not isinstance(record, dict) or record.get("kind") != "response":
                 continue
-            if not isinstance(record.get("fingerprint"), str) or not isinstance(record.get("text"), str):
+            if not (isinstance(record.get("fingerprint"), str)
+                    and isinstance(record.get("text"), str)):
                 raise LLMConfigError(
-                    f'{path} line {number}: a "response" line needs a string "fingerprint" and a string "text"'
+                    f'{path} line {number}: a "response" line needs a string "fingerprint" and a '
+                    'string "text"'
                 )
             records.append(record)
         return records
@@ -129,9 +135,9 @@ class ReplayModel(ChatModel):
             key = fingerprint(self._specs[0], messages, params)[:12] if self._specs else "?"
             raise LLMResponseError(
                 f"this request was not in the transcript {self.path} (fingerprint {key}… under "
-                f"{specs}; {len(self._records)} recorded answers): the prompts, images or generation "
-                "parameters differ from the recorded session; replay with strict=False to answer in "
-                "order of appearance instead"
+                f"{specs}; {len(self._records)} recorded answers): the prompts, images or "
+                "generation parameters differ from the recorded session; replay with strict=False "
+                "to answer in order of appearance instead"
             )
         for index in range(len(self._records)):
             if index not in self._used:

@@ -108,7 +108,8 @@ def translate_sdk_error(
             )
         if status >= 500 or status in (408, 409):
             return LLMUnreachable(
-                f"the {provider} server at {base_url} kept failing with HTTP {status} after {tried}: {detail}",
+                f"the {provider} server at {base_url} kept failing with HTTP {status} after "
+                f"{tried}: {detail}",
                 base_url=base_url,
             )
         if status in (401, 403):
@@ -119,8 +120,9 @@ def translate_sdk_error(
             )
         if status == 404:
             return LLMResponseError(
-                f"the {provider} server at {base_url} answered HTTP 404 for model {model!r}: is the "
-                f"model name right, and does the base URL end where the API starts (e.g. /v1)? {detail}",
+                f"the {provider} server at {base_url} answered HTTP 404 for model {model!r}: is "
+                "the model name right, and does the base URL end where the API starts (e.g. /v1)? "
+                f"{detail}",
                 status=status,
             )
         return LLMResponseError(
@@ -129,5 +131,6 @@ def translate_sdk_error(
             status=status,
         )
     return LLMResponseError(
-        f"the {provider} server at {base_url} sent an answer that could not be read: {describe(exc)}"
+        f"the {provider} server at {base_url} sent an answer that could not be read: "
+        f"{describe(exc)}"
     )

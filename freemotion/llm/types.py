@@ -42,9 +42,13 @@ class Message:
             if not isinstance(image, (bytes, bytearray, memoryview)):
                 raise TypeError(f"image {index} must be PNG bytes; got {type(image).__name__}")
             if not bytes(image[:8]) == PNG_SIGNATURE:
-                raise ValueError(f"image {index} is not a PNG (its first bytes are not the PNG signature)")
+                raise ValueError(
+                    f"image {index} is not a PNG (its first bytes are not the PNG signature)"
+                )
         if images and self.role != "user":
-            raise ValueError(f"only user messages may carry images; this {self.role} message has {len(images)}")
+            raise ValueError(
+                f"only user messages may carry images; this {self.role} message has {len(images)}"
+            )
         if any(not isinstance(image, bytes) for image in images):
             object.__setattr__(self, "images", tuple(bytes(image) for image in images))
 

@@ -99,7 +99,7 @@ class Bvh:
     def children(self, i: int) -> list[int]:
         return [k for k, j in enumerate(self.joints) if j.parent == i]
 
-    def with_motion(self, motion: np.ndarray) -> "Bvh":
+    def with_motion(self, motion: np.ndarray) -> Bvh:
         return Bvh(self.joints, self.frame_time, np.asarray(motion, dtype=float), dict(self.meta))
 
     # --- kinematics ---------------------------------------------------------------------

@@ -93,13 +93,13 @@ class Clip:
         return [self.pose(i) for i in range(self.num_frames)]
 
     @classmethod
-    def from_poses(cls, poses: list[Pose], fps: float, meta: dict | None = None) -> "Clip":
+    def from_poses(cls, poses: list[Pose], fps: float, meta: dict | None = None) -> Clip:
         if not poses:
             raise ClipError("a clip needs at least one pose")
         return cls(fps, np.stack([p.root_pos for p in poses]), np.stack([p.root_quat for p in poses]),
                    np.stack([p.angles for p in poses]), dict(meta or {}))
 
-    def slice(self, start: int, stop: int | None = None) -> "Clip":
+    def slice(self, start: int, stop: int | None = None) -> Clip:
         s = slice(start, stop)
         return Clip(self.fps, self.root_pos[s], self.root_quat[s], self.angles[s], dict(self.meta))
 
@@ -123,7 +123,7 @@ class Clip:
         return path
 
     @classmethod
-    def load(cls, path: str | Path) -> "Clip":
+    def load(cls, path: str | Path) -> Clip:
         path = Path(path)
         try:
             with np.load(path, allow_pickle=False) as z:

@@ -36,6 +36,7 @@ z = 0 (a percentile, not the minimum, so that one bad frame does not lift the re
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from itertools import pairwise
 
 import numpy as np
 from scipy.spatial.transform import Rotation
@@ -311,7 +312,7 @@ def leg_length_scale(bvh: Bvh, idx: dict[str, int]) -> float:
     total_src = total_ours = 0.0
     for s in ("left", "right"):
         chain = [SKELETON.index[f"{s}_{n}"] for n in ("hip", "knee", "ankle")]
-        for a, b in zip(chain[:-1], chain[1:]):
+        for a, b in pairwise(chain):
             total_ours += float(np.linalg.norm(ours[b] - ours[a]))
             total_src += float(np.linalg.norm(src[idx[SKELETON.names[b]]]
                                               - src[idx[SKELETON.names[a]]]))

@@ -95,7 +95,7 @@ class Scene:
 
     # --- construction -------------------------------------------------------------------
     @classmethod
-    def flat(cls) -> "Scene":
+    def flat(cls) -> Scene:
         return cls("flat")
 
     def resolved_params(self) -> dict[str, Any]:
@@ -111,7 +111,7 @@ class Scene:
                 "params": copy.deepcopy(self.params)}
 
     @classmethod
-    def from_dict(cls, data: Any, *, source: str = "scene") -> "Scene":
+    def from_dict(cls, data: Any, *, source: str = "scene") -> Scene:
         if not isinstance(data, dict):
             raise SceneError(f"{source}: a scene must be a mapping with keys type, params, seed")
         fmt = data.get("format", SCENE_FORMAT)
@@ -140,7 +140,7 @@ class Scene:
         return path
 
     @classmethod
-    def load(cls, path: str | Path) -> "Scene":
+    def load(cls, path: str | Path) -> Scene:
         """Read a JSON or YAML scene file (YAML is a superset of JSON, so both parse)."""
         import yaml
 
@@ -158,7 +158,7 @@ class Scene:
         return cls.from_dict(data, source=str(path))
 
     @classmethod
-    def parse(cls, spec: "str | Path | Scene | None") -> "Scene":
+    def parse(cls, spec: str | Path | Scene | None) -> Scene:
         """A scene from a file path, a bare type name (``flat``, …) or a Scene (None → flat)."""
         if spec is None:
             return cls.flat()

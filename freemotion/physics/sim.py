@@ -70,7 +70,7 @@ class BodyState:
     def root_height(self) -> float:
         return float(self.pos[0, 2])
 
-    def in_root_frame(self, heading_only: bool = True) -> "BodyState":
+    def in_root_frame(self, heading_only: bool = True) -> BodyState:
         """This (world) state expressed in the root's heading frame (``heading_only``) or its
         full frame: positions relative to the pelvis, velocities rotated (not made relative)."""
         if self.frame != "world":

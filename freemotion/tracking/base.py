@@ -7,8 +7,9 @@ A tracker turns a reference :class:`~freemotion.motion.clip.Clip` into a simulat
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any, Callable, Protocol, runtime_checkable
+from typing import Any, Protocol, runtime_checkable
 
 from freemotion.errors import FreeMotionError
 from freemotion.motion.clip import Clip

@@ -160,7 +160,7 @@ def long_phases(flags: np.ndarray, min_duration: float, dt: float) -> np.ndarray
     cleared."""
     out = np.zeros_like(flags)
     edges = np.flatnonzero(np.diff(np.concatenate([[0], flags.astype(int), [0]])))
-    for a, b in zip(edges[::2], edges[1::2]):
+    for a, b in zip(edges[::2], edges[1::2], strict=True):
         if (b - a) * dt >= min_duration:
             out[a:b] = True
     return out

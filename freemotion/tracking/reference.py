@@ -14,7 +14,7 @@ mean body error, falling out of the scene, or a diverged simulation).
 from __future__ import annotations
 
 import time
-from typing import Callable
+from collections.abc import Callable
 
 import mujoco
 import numpy as np

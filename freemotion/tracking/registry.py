@@ -14,8 +14,9 @@ To add a tracker, write a class that satisfies :class:`~freemotion.tracking.base
 
 from __future__ import annotations
 
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
-from typing import Any, Callable, Mapping
+from typing import Any
 
 from freemotion.tracking.base import Tracker, TrackerError
 from freemotion.tracking.pd import PDTracker

@@ -63,7 +63,7 @@ class Browser:
     binary: str | None = None
     console: list[ConsoleEntry] = field(default_factory=list)
 
-    def __enter__(self) -> "Browser":
+    def __enter__(self) -> Browser:
         binary = self.binary or find_chromium()
         if binary is None:
             raise BrowserError(f"no Chromium found (looked for {', '.join(CHROMIUM_NAMES)} on PATH "
@@ -173,7 +173,7 @@ class Browser:
                     self._events.remove(msg)
                     return msg
 
-    def open(self, url: str) -> "Page":
+    def open(self, url: str) -> Page:
         """A new tab showing ``url``, loaded (the ``load`` event has fired)."""
         target = self.call("Target.createTarget", {"url": "about:blank"})["targetId"]
         session = self.call("Target.attachToTarget", {"targetId": target, "flatten": True})["sessionId"]

@@ -160,7 +160,7 @@ def run_episodes(policy: Policy, tasks: list[Task], episodes: list[Episode], *,
     errors: list[list[float]] = [[] for _ in range(n)]
     failed = [False] * n
     active = list(range(n))
-    for i, (e, sim) in enumerate(zip(episodes, sims)):
+    for i, (e, sim) in enumerate(zip(episodes, sims, strict=True)):
         s, hm = start_episode(sim, tasks[e.task], e.start)
         states[i].append(s)
         hms[i].append(hm)
@@ -171,9 +171,9 @@ def run_episodes(policy: Policy, tasks: list[Task], episodes: list[Episode], *,
                   for k, i in enumerate(active)]
         st = np.stack([states[i][-1] for i in active])
         hm = np.stack([hms[i][-1] for i in active])
-        tg = np.stack([t.ref_states[f] for t, f in zip(idx, frames)])
-        tg_hm = np.stack([t.ref_hm[f] for t, f in zip(idx, frames)])
-        ref_a = np.stack([bases[episodes[i].task][f] for i, f in zip(active, frames)])
+        tg = np.stack([t.ref_states[f] for t, f in zip(idx, frames, strict=True)])
+        tg_hm = np.stack([t.ref_hm[f] for t, f in zip(idx, frames, strict=True)])
+        ref_a = np.stack([bases[episodes[i].task][f] for i, f in zip(active, frames, strict=True)])
         prior = np.array([episodes[i].use_prior for i in active])
         a = act(policy, st, hm, tg, tg_hm, ref_a, sample=sample, use_prior=prior, noise=noise,
                 rng=rng)
@@ -197,7 +197,7 @@ def run_episodes(policy: Policy, tasks: list[Task], episodes: list[Episode], *,
                 still.append(i)
         active = still
         step += 1
-    for e, sim in zip(episodes, sims):
+    for e, sim in zip(episodes, sims, strict=True):
         pool.put(tasks[e.task], sim)
     out = []
     for i, e in enumerate(episodes):

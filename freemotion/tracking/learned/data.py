@@ -105,7 +105,7 @@ class Task:
 
     @classmethod
     def build(cls, clip: Clip, scene: Scene | None = None, *, min_frames: int = 1,
-              name: str = "", sim: Simulation | None = None) -> "Task":
+              name: str = "", sim: Simulation | None = None) -> Task:
         from freemotion.physics.sim import Simulation
 
         scene = scene if scene is not None else Scene.flat()
@@ -128,7 +128,7 @@ class Task:
                 "ref_angles": self.ref_angles, "frames": self.frames, "ref_ff": self.ref_ff}
 
     @classmethod
-    def from_spec(cls, d: dict) -> "Task":
+    def from_spec(cls, d: dict) -> Task:
         clip = Clip(d["fps"], d["root_pos"], d["root_quat"], d["angles"], d["meta"])
         return cls(d["name"], clip, Scene.from_dict(d["scene"]), d["ref_states"], d["ref_hm"],
                    d["ref_angles"], d["frames"], d.get("ref_ff"))

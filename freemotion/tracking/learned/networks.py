@@ -21,6 +21,8 @@ and saved with the networks).
 
 from __future__ import annotations
 
+from itertools import pairwise
+
 import torch
 from torch import nn
 
@@ -109,7 +111,7 @@ class MoEDecoder(nn.Module):
         self.weights = nn.ParameterList()
         self.biases = nn.ParameterList()
         self.norms = nn.ModuleList()
-        for i, (a, b) in enumerate(zip(dims[:-1], dims[1:])):
+        for i, (a, b) in enumerate(pairwise(dims)):
             w = torch.empty(k, a, b)
             for e in range(k):
                 nn.init.kaiming_uniform_(w[e].T, a=5 ** 0.5)
@@ -124,7 +126,7 @@ class MoEDecoder(nn.Module):
         g = torch.softmax(self.gate(x), dim=-1)  # B, K
         h = x
         last = len(self.weights) - 1
-        for i, (w, b, ln) in enumerate(zip(self.weights, self.biases, self.norms)):
+        for i, (w, b, ln) in enumerate(zip(self.weights, self.biases, self.norms, strict=True)):
             y = torch.einsum("bi,kio->bko", ln(h), w) + b  # B, K, out
             h = torch.einsum("bk,bko->bo", g, y)
             if i < last:

@@ -206,9 +206,9 @@ def rollout(W: dict, job: tuple) -> dict:
         f1 = [min(e.frame + 1, tasks[e.task].num_frames - 1) for e in env_list]
         st = np.stack([e.state for e in env_list])
         hm = np.stack([e.hm for e in env_list])
-        tg = np.stack([tasks[e.task].ref_states[f] for e, f in zip(env_list, f1)])
-        tg_hm = np.stack([tasks[e.task].ref_hm[f] for e, f in zip(env_list, f1)])
-        base = np.stack([bases[e.task][f] for e, f in zip(env_list, f1)])
+        tg = np.stack([tasks[e.task].ref_states[f] for e, f in zip(env_list, f1, strict=True)])
+        tg_hm = np.stack([tasks[e.task].ref_hm[f] for e, f in zip(env_list, f1, strict=True)])
+        base = np.stack([bases[e.task][f] for e, f in zip(env_list, f1, strict=True)])
         with torch.no_grad():
             mean, _ = _mean_action(pol, *(torch.as_tensor(x) for x in (st, hm, tg, tg_hm, base)))
         a_t = mean + torch.as_tensor(std * rng.standard_normal(mean.shape), dtype=mean.dtype)

@@ -26,9 +26,9 @@ from __future__ import annotations
 import csv
 import math
 import time
+from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Callable
 
 import numpy as np
 import torch
@@ -340,11 +340,11 @@ class Trainer:
         eps = [Episode(k, 0, t.frames - 1) for k, t in enumerate(self.tasks) if t.frames > 1]
         res = self.collector.run(pol, eps, sample=False, noise=0.0,
                                  fail_distance=self.cfg.fail_distance, seed=0)
-        ok = [not r.failed and len(r.errors) >= e.length for r, e in zip(res, eps)]
+        ok = [not r.failed and len(r.errors) >= e.length for r, e in zip(res, eps, strict=True)]
         errs = np.concatenate([r.errors for r in res if len(r.errors)] or [np.zeros(1)])
         return {"eval_success": float(np.mean(ok)) if ok else 0.0,
                 "eval_mpjpe_mm": float(errs.mean() * 1000.0),
-                "per_task": {self.tasks[e.task].name: bool(o) for e, o in zip(eps, ok)}}
+                "per_task": {self.tasks[e.task].name: bool(o) for e, o in zip(eps, ok, strict=True)}}
 
     def iteration(self) -> IterationLog:
         t0 = time.perf_counter()
@@ -471,7 +471,7 @@ class RunLogger:
         ev = [(h["env_steps"], h["eval_success"]) for h in history
               if math.isfinite(h.get("eval_success", float("nan")))]
         if ev:
-            axes[1].plot(*zip(*ev), "o-", label="full clips (eval)")
+            axes[1].plot(*zip(*ev, strict=True), "o-", label="full clips (eval)")
         axes[1].set_ylim(-0.02, 1.02)
         axes[1].set_title("success rate")
         axes[2].plot(x, [h["mean_error_m"] * 1000 for h in history], label="collected")
