@@ -21,9 +21,10 @@ Conventions written down once:
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Literal, Union
+from typing import Literal
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 CommandKind = Literal[
     "joint_movement",
@@ -35,7 +36,7 @@ CommandKind = Literal[
 ]
 
 
-def _vec(v) -> tuple[float, float, float]:
+def _vec(v: ArrayLike) -> tuple[float, float, float]:
     a = np.asarray(v, dtype=float).reshape(3)
     return (float(a[0]), float(a[1]), float(a[2]))
 
@@ -111,5 +112,5 @@ class CameraRotation:
     kind: CommandKind = field(default="camera_rotation", init=False)
 
 
-Command = Union[JointMovement, EndEffectorMovement, PelvisWithSupport, PelvisWithoutSupport,
-                JointRoll, CameraRotation]
+Command = (JointMovement | EndEffectorMovement | PelvisWithSupport | PelvisWithoutSupport
+           | JointRoll | CameraRotation)

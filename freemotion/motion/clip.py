@@ -27,12 +27,16 @@ from __future__ import annotations
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from freemotion.body.pose import Pose
 from freemotion.body.skeleton import SKELETON
 from freemotion.errors import InputError
+
+if TYPE_CHECKING:
+    from freemotion.body.kinematics import KinematicModel
 
 CLIP_FORMAT = "freemotion.clip/1"
 
@@ -90,13 +94,13 @@ class Clip:
         return [self.pose(i) for i in range(self.num_frames)]
 
     @classmethod
-    def from_poses(cls, poses: list[Pose], fps: float, meta: dict | None = None) -> "Clip":
+    def from_poses(cls, poses: list[Pose], fps: float, meta: dict | None = None) -> Clip:
         if not poses:
             raise ClipError("a clip needs at least one pose")
         return cls(fps, np.stack([p.root_pos for p in poses]), np.stack([p.root_quat for p in poses]),
                    np.stack([p.angles for p in poses]), dict(meta or {}))
 
-    def slice(self, start: int, stop: int | None = None) -> "Clip":
+    def slice(self, start: int, stop: int | None = None) -> Clip:
         s = slice(start, stop)
         return Clip(self.fps, self.root_pos[s], self.root_quat[s], self.angles[s], dict(self.meta))
 
@@ -120,7 +124,7 @@ class Clip:
         return path
 
     @classmethod
-    def load(cls, path: str | Path) -> "Clip":
+    def load(cls, path: str | Path) -> Clip:
         path = Path(path)
         try:
             with np.load(path, allow_pickle=False) as z:
@@ -139,10 +143,10 @@ class Clip:
             raise ClipError(f"{path}: cannot read clip: {e}") from None
 
 
-_KM = None
+_KM: KinematicModel | None = None  # built on first use: it loads MuJoCo
 
 
-def _shared_kinematics():
+def _shared_kinematics() -> KinematicModel:
     global _KM
     if _KM is None:
         from freemotion.body.kinematics import KinematicModel

@@ -29,6 +29,7 @@ from freemotion.physics.character import (
 
 if TYPE_CHECKING:  # physics knows nothing of motion: a clip only passes through set_from_clip
     from freemotion.motion.clip import Clip
+    from freemotion.physics.scene import Scene
 
 #: Any |qvel| above this (m/s or rad/s) is treated as an exploded simulation.
 MAX_ABS_QVEL = 200.0
@@ -70,14 +71,14 @@ class BodyState:
     def root_height(self) -> float:
         return float(self.pos[0, 2])
 
-    def in_root_frame(self, heading_only: bool = True) -> "BodyState":
+    def in_root_frame(self, heading_only: bool = True) -> BodyState:
         """This (world) state expressed in the root's heading frame (``heading_only``) or its
         full frame: positions relative to the pelvis, velocities rotated (not made relative)."""
         if self.frame != "world":
             raise ValueError(f"in_root_frame needs a world-frame state, this one is {self.frame!r}")
-        r_root = np.empty(9)
-        mujoco.mju_quat2Mat(r_root, self.quat[0])
-        r_root = r_root.reshape(3, 3)
+        flat = np.empty(9)
+        mujoco.mju_quat2Mat(flat, self.quat[0])
+        r_root = flat.reshape(3, 3)
         if heading_only:
             fwd = r_root[:, 0]
             yaw = float(np.arctan2(fwd[1], fwd[0]))
@@ -120,14 +121,14 @@ class Simulation:
     :class:`~freemotion.physics.scene.Scene`), the parts themselves, or ``None`` (a flat floor).
     """
 
-    def __init__(self, scene=None, *, timestep: float = SIM_TIMESTEP,
-                 control_hz: float = CONTROL_HZ):
+    def __init__(self, scene: Scene | ModelParts | None = None, *,
+                 timestep: float = SIM_TIMESTEP, control_hz: float = CONTROL_HZ):
         if scene is None:
             from freemotion.physics.scene import Scene
 
             scene = Scene.flat()
         parts = scene if isinstance(scene, ModelParts) else scene.parts()
-        self.scene = None if isinstance(scene, ModelParts) else scene
+        self.scene: Scene | None = None if isinstance(scene, ModelParts) else scene
         self.model = build_model(parts, timestep=timestep)
         self.data = mujoco.MjData(self.model)
         self.layout = QposLayout(self.model)

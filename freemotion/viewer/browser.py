@@ -17,6 +17,7 @@ import tempfile
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 from freemotion.errors import RunError
 
@@ -64,7 +65,7 @@ class Browser:
     binary: str | None = None
     console: list[ConsoleEntry] = field(default_factory=list)
 
-    def __enter__(self) -> "Browser":
+    def __enter__(self) -> Browser:
         binary = self.binary or find_chromium()
         if binary is None:
             raise BrowserError(f"no Chromium found (looked for {', '.join(CHROMIUM_NAMES)} on PATH "
@@ -92,7 +93,7 @@ class Browser:
         self._events: list[dict] = []
         return self
 
-    def __exit__(self, *exc) -> None:
+    def __exit__(self, *exc: object) -> None:
         try:
             self.call("Browser.close", timeout_s=5.0)
         except BrowserError:
@@ -174,7 +175,7 @@ class Browser:
                     self._events.remove(msg)
                     return msg
 
-    def open(self, url: str) -> "Page":
+    def open(self, url: str) -> Page:
         """A new tab showing ``url``, loaded (the ``load`` event has fired)."""
         target = self.call("Target.createTarget", {"url": "about:blank"})["targetId"]
         session = self.call("Target.attachToTarget", {"targetId": target, "flatten": True})["sessionId"]
@@ -194,8 +195,8 @@ class Page:
     browser: Browser
     session: str
 
-    def evaluate(self, expression: str):
-        """The value of a JavaScript expression (promises awaited)."""
+    def evaluate(self, expression: str) -> Any:
+        """The value of a JavaScript expression (promises awaited), as JSON gives it."""
         r = self.browser.call("Runtime.evaluate", {"expression": expression, "returnByValue": True,
                                                    "awaitPromise": True}, session=self.session)
         if "exceptionDetails" in r:
@@ -204,7 +205,7 @@ class Page:
                                f"{d.get('exception', {}).get('description') or d.get('text')}")
         return r.get("result", {}).get("value")
 
-    def wait_for(self, expression: str, timeout_s: float = 10.0, poll_s: float = 0.05):
+    def wait_for(self, expression: str, timeout_s: float = 10.0, poll_s: float = 0.05) -> Any:
         """Poll until ``expression`` is truthy; returns its value."""
         deadline = time.monotonic() + timeout_s
         while True:

@@ -12,7 +12,9 @@ processes (each with its own simulations, torch on one thread).
 from __future__ import annotations
 
 import multiprocessing as mp
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import Any, TypeVar
 
 import mujoco
 import numpy as np
@@ -72,8 +74,8 @@ def act(policy: Policy, state: np.ndarray, hm: np.ndarray, target: np.ndarray,
     if sample:
         gen = torch.Generator().manual_seed(int((rng or np.random.default_rng()).integers(2**31)))
         z = z + policy.cfg.posterior_std * torch.randn(z.shape, generator=gen)
-    a, _ = decode_action(policy, obs, z, t(base))
-    a = a.numpy()
+    a_t, _ = decode_action(policy, obs, z, t(base))
+    a = a_t.numpy()
     if noise > 0:
         a = a + (rng or np.random.default_rng()).normal(0.0, noise, a.shape)
         a = np.clip(a, ACT_LO.numpy(), ACT_HI.numpy())
@@ -158,7 +160,7 @@ def run_episodes(policy: Policy, tasks: list[Task], episodes: list[Episode], *,
     errors: list[list[float]] = [[] for _ in range(n)]
     failed = [False] * n
     active = list(range(n))
-    for i, (e, sim) in enumerate(zip(episodes, sims)):
+    for i, (e, sim) in enumerate(zip(episodes, sims, strict=True)):
         s, hm = start_episode(sim, tasks[e.task], e.start)
         states[i].append(s)
         hms[i].append(hm)
@@ -169,9 +171,9 @@ def run_episodes(policy: Policy, tasks: list[Task], episodes: list[Episode], *,
                   for k, i in enumerate(active)]
         st = np.stack([states[i][-1] for i in active])
         hm = np.stack([hms[i][-1] for i in active])
-        tg = np.stack([t.ref_states[f] for t, f in zip(idx, frames)])
-        tg_hm = np.stack([t.ref_hm[f] for t, f in zip(idx, frames)])
-        ref_a = np.stack([bases[episodes[i].task][f] for i, f in zip(active, frames)])
+        tg = np.stack([t.ref_states[f] for t, f in zip(idx, frames, strict=True)])
+        tg_hm = np.stack([t.ref_hm[f] for t, f in zip(idx, frames, strict=True)])
+        ref_a = np.stack([bases[episodes[i].task][f] for i, f in zip(active, frames, strict=True)])
         prior = np.array([episodes[i].use_prior for i in active])
         a = act(policy, st, hm, tg, tg_hm, ref_a, sample=sample, use_prior=prior, noise=noise,
                 rng=rng)
@@ -195,7 +197,7 @@ def run_episodes(policy: Policy, tasks: list[Task], episodes: list[Episode], *,
                 still.append(i)
         active = still
         step += 1
-    for e, sim in zip(episodes, sims):
+    for e, sim in zip(episodes, sims, strict=True):
         pool.put(tasks[e.task], sim)
     out = []
     for i, e in enumerate(episodes):
@@ -208,7 +210,10 @@ def run_episodes(policy: Policy, tasks: list[Task], episodes: list[Episode], *,
 
 
 # --- worker processes -----------------------------------------------------------------------
-_W: dict = {}
+_W: dict[str, Any] = {}
+#: A :meth:`Collector.map` job and its result.
+J = TypeVar("J")
+R = TypeVar("R")
 
 
 def _init_worker(task_specs: list[dict], model_cfg: dict) -> None:
@@ -218,7 +223,7 @@ def _init_worker(task_specs: list[dict], model_cfg: dict) -> None:
     _W["pool"] = SimPool()
 
 
-def _apply(args: tuple):
+def _apply(args: tuple[Callable[[dict[str, Any], J], R], J]) -> R:
     fn, job = args
     return fn(_W, job)
 
@@ -248,19 +253,21 @@ class Collector:
             self._procs = ctx.Pool(workers, initializer=_init_worker,
                                    initargs=([t.spec() for t in tasks], asdict(model_cfg)))
 
-    def run(self, policy: Policy, episodes: list[Episode], **kwargs) -> list[EpisodeResult]:
+    def run(self, policy: Policy, episodes: list[Episode],
+            **kwargs: Any) -> list[EpisodeResult]:
+        """:func:`run_episodes` over the workers; one result per episode, in their order."""
         if self._procs is None:
             return run_episodes(policy, self.tasks, episodes, pool=self.pool, **kwargs)
         sd = {k: v.detach().cpu() for k, v in policy.state_dict().items()}
         chunks = [episodes[i::self.workers] for i in range(self.workers)]
         seed = int(kwargs.pop("seed", 0))
         jobs = [(sd, c, {**kwargs, "seed": seed + 7919 * i}) for i, c in enumerate(chunks) if c]
-        out: list[EpisodeResult] = []
-        for res in self._procs.map(_work, jobs):
-            out += res
-        return out
+        per_chunk = self._procs.map(_work, jobs)
+        # Episode k went to chunk k % workers at place k // workers (only trailing chunks are
+        # empty): put each result back at its episode's place.
+        return [per_chunk[k % self.workers][k // self.workers] for k in range(len(episodes))]
 
-    def map(self, fn, jobs: list) -> list:
+    def map(self, fn: Callable[[dict[str, Any], J], R], jobs: Sequence[J]) -> list[R]:
         """``[fn(state, job) for job in jobs]``, spread over the workers (or in this process).
         ``fn`` is a module-level function; ``state`` is its process's dict of ``tasks``,
         ``policy`` (to load weights into) and simulation ``pool``, which persists between calls

@@ -21,6 +21,8 @@ and saved with the networks).
 
 from __future__ import annotations
 
+from itertools import pairwise
+
 import torch
 from torch import nn
 
@@ -32,6 +34,11 @@ ACTION_DIM = 69
 
 class Normalizer(nn.Module):
     """Fixed affine normaliser ``(x - mean) / std`` (buffers, saved in the state dict)."""
+
+    # Buffers (registered in __init__), declared for the type checker.
+    mean: torch.Tensor
+    std: torch.Tensor
+    fitted: torch.Tensor
 
     def __init__(self, dim: int):
         super().__init__()
@@ -84,8 +91,10 @@ class Posterior(nn.Module):
         super().__init__()
         n_in = OBS_DIM + OBS_DIM + TARGET_EXTRA + HM_DIM
         self.net = mlp(n_in, cfg.encoder_hidden, cfg.encoder_layers, cfg.latent)
+        last = self.net[-1]
+        assert isinstance(last, nn.Linear)
         with torch.no_grad():
-            self.net[-1].weight.mul_(0.1)  # start near the prior (small KL)
+            last.weight.mul_(0.1)  # start near the prior (small KL)
 
     def forward(self, obs_n: torch.Tensor, target_n: torch.Tensor, hm_n: torch.Tensor
                 ) -> torch.Tensor:
@@ -102,7 +111,7 @@ class MoEDecoder(nn.Module):
         self.weights = nn.ParameterList()
         self.biases = nn.ParameterList()
         self.norms = nn.ModuleList()
-        for i, (a, b) in enumerate(zip(dims[:-1], dims[1:])):
+        for i, (a, b) in enumerate(pairwise(dims)):
             w = torch.empty(k, a, b)
             for e in range(k):
                 nn.init.kaiming_uniform_(w[e].T, a=5 ** 0.5)
@@ -117,7 +126,7 @@ class MoEDecoder(nn.Module):
         g = torch.softmax(self.gate(x), dim=-1)  # B, K
         h = x
         last = len(self.weights) - 1
-        for i, (w, b, ln) in enumerate(zip(self.weights, self.biases, self.norms)):
+        for i, (w, b, ln) in enumerate(zip(self.weights, self.biases, self.norms, strict=True)):
             y = torch.einsum("bi,kio->bko", ln(h), w) + b  # B, K, out
             h = torch.einsum("bk,bko->bo", g, y)
             if i < last:

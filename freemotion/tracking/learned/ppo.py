@@ -42,7 +42,7 @@ import torch
 from torch import nn
 
 from freemotion.tracking.sampling import noise_scale
-from freemotion.physics.sim import SimulationDiverged
+from freemotion.physics.sim import Simulation, SimulationDiverged
 from freemotion.tracking.learned.checkpoint import TrackingCheckpointError
 from freemotion.tracking.learned.collect import (ACT_HI, ACT_LO, Collector, EpisodeResult,
                                          policy_inputs, start_episode)
@@ -135,7 +135,8 @@ def std_scale() -> np.ndarray:
     return np.maximum(noise_scale().reshape(-1), 0.05)
 
 
-def _mean_action(policy: Policy, st, hm, tg, tg_hm, base) -> tuple[torch.Tensor, torch.Tensor]:
+def _mean_action(policy: Policy, st: torch.Tensor, hm: torch.Tensor, tg: torch.Tensor,
+                 tg_hm: torch.Tensor, base: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
     """(unclipped mean PD targets, posterior residual) for raw input tensors."""
     obs, tgt = policy_inputs(st, hm, tg, tg_hm)
     mu, res = policy.latent(obs, tgt, hm)
@@ -156,7 +157,7 @@ class _Env:
     task: int
     start: int
     frame: int
-    sim: object
+    sim: Simulation
     state: np.ndarray
     hm: np.ndarray
     errors: list[float]
@@ -205,9 +206,9 @@ def rollout(W: dict, job: tuple) -> dict:
         f1 = [min(e.frame + 1, tasks[e.task].num_frames - 1) for e in env_list]
         st = np.stack([e.state for e in env_list])
         hm = np.stack([e.hm for e in env_list])
-        tg = np.stack([tasks[e.task].ref_states[f] for e, f in zip(env_list, f1)])
-        tg_hm = np.stack([tasks[e.task].ref_hm[f] for e, f in zip(env_list, f1)])
-        base = np.stack([bases[e.task][f] for e, f in zip(env_list, f1)])
+        tg = np.stack([tasks[e.task].ref_states[f] for e, f in zip(env_list, f1, strict=True)])
+        tg_hm = np.stack([tasks[e.task].ref_hm[f] for e, f in zip(env_list, f1, strict=True)])
+        base = np.stack([bases[e.task][f] for e, f in zip(env_list, f1, strict=True)])
         with torch.no_grad():
             mean, _ = _mean_action(pol, *(torch.as_tensor(x) for x in (st, hm, tg, tg_hm, base)))
         a_t = mean + torch.as_tensor(std * rng.standard_normal(mean.shape), dtype=mean.dtype)
@@ -250,8 +251,7 @@ def rollout(W: dict, job: tuple) -> dict:
                 ended.append((e.task, e.start, list(e.errors), failed))
                 pool.put(task, e.sim)
                 env_list[i] = begin()
-    out["ended"] = ended
-    return out
+    return {**out, "ended": ended}
 
 
 # --- the trainer ------------------------------------------------------------------------------
