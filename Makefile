@@ -22,7 +22,7 @@ demo: setup
 
 # ruff (pyflakes, pycodestyle, isort, bugbear, pyupgrade) and mypy, configured in pyproject.toml.
 lint: setup
-	$(PY) -m ruff check freemotion tests
+	$(PY) -m ruff check freemotion tests bench
 	$(PY) -m mypy
 
 test: lint

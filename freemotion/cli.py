@@ -164,7 +164,7 @@ def generate(
         console.print(f"[red]error:[/red] {message}")
         if folder and Path(folder).exists():
             console.print(f"What was finished is saved; continue with --resume {folder}")
-        raise typer.Exit(1)
+        raise typer.Exit(1) from None
     if as_json:
         typer.echo(json.dumps(result.report.to_dict(), indent=2, default=float))
         return

@@ -23,15 +23,7 @@ SCRIPT = REPO / "bench" / "architecture.py"
 #: Layer violations in the tree today, each with what would remove it. A new violation fails
 #: ``test_no_new_layer_violations``; a fixed one fails ``test_known_violations_still_exist``
 #: until its line here is deleted, so this list never hides anything.
-KNOWN_VIOLATIONS: dict[tuple[str, str], str] = {
-    ("freemotion.physics.video", "freemotion.motion.clip"):
-        "side-by-side tracking video: only `freemotion track` uses it; it belongs with the "
-        "tracking outputs (pipeline export stage)",
-    ("freemotion.physics.video", "freemotion.render"): "same file as above",
-    ("freemotion.physics.video", "freemotion.motion.video"): "same file as above",
-    ("freemotion.tasks.runner", "freemotion.api"):
-        "the tasks run freemotion.api.generate; they should call the pipeline package",
-}
+KNOWN_VIOLATIONS: dict[tuple[str, str], str] = {}
 
 
 def _load() -> ModuleType:

@@ -94,11 +94,12 @@ def test_each_class_has_its_exit_code_and_keeps_its_builtin_base(classes):
 
 
 def test_one_video_error(classes):
+    from freemotion.motion.side_by_side import VideoError as SideBySideVideoError
     from freemotion.motion.video import VideoError
-    from freemotion.physics.video import VideoError as PhysicsVideoError
 
-    assert PhysicsVideoError is VideoError
-    assert [n for n in classes if n.endswith(".VideoError")] == ["freemotion.motion.video.VideoError"]
+    assert SideBySideVideoError is VideoError
+    assert [n for n in classes if n.endswith(".VideoError")] == [
+        "freemotion.motion.video.VideoError"]
 
 
 def test_error_line_folds_a_message_onto_one_line():

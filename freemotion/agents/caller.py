@@ -15,6 +15,7 @@ from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
+from freemotion.agents.store import RunStore
 from freemotion.llm import (
     ChatModel,
     Completion,
@@ -25,7 +26,6 @@ from freemotion.llm import (
     redact,
     response_record,
 )
-from freemotion.agents.store import RunStore
 
 
 @dataclass
@@ -48,7 +48,7 @@ class RunStats:
         return asdict(self)
 
     @classmethod
-    def from_dict(cls, d: dict[str, Any]) -> "RunStats":
+    def from_dict(cls, d: dict[str, Any]) -> RunStats:
         return cls(**d)
 
 

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Optional
+from typing import TYPE_CHECKING, Any
 
 import typer
 
@@ -30,29 +30,29 @@ def register(app: typer.Typer, *, bench_app: typer.Typer, eval_app: typer.Typer)
     @app.command("keyframes")
     def generate(
         text: str = typer.Argument("", help="The instruction, e.g. \"a person walks forward\"."),
-        out: Optional[Path] = typer.Option(None, "--out", help="Output folder of the run."),
-        llm: Optional[str] = typer.Option(None, "--llm", help="Model spec: openai:MODEL, "
+        out: Path | None = typer.Option(None, "--out", help="Output folder of the run."),
+        llm: str | None = typer.Option(None, "--llm", help="Model spec: openai:MODEL, "
                                           "anthropic:MODEL, ollama:MODEL, replay:DIR, human, "
                                           "builtin (default when nothing is configured)."),
-        max_keyframes: Optional[int] = typer.Option(None, "--max-keyframes", help="Most "
+        max_keyframes: int | None = typer.Option(None, "--max-keyframes", help="Most "
                                                     "keyframes to design (default 16)."),
-        commands_per_part: Optional[int] = typer.Option(None, "--commands-per-part",
+        commands_per_part: int | None = typer.Option(None, "--commands-per-part",
                                                         help="Most commands per body part and "
                                                         "keyframe (default 5)."),
         samples: int = typer.Option(1, "--samples", help="Independent runs (DIR/sample_00 …) "
                                     "with seeds SEED, SEED+1 …"),
-        seed: Optional[int] = typer.Option(None, "--seed", help="Sampling seed (default 0)."),
-        temperature: Optional[float] = typer.Option(None, "--temperature",
+        seed: int | None = typer.Option(None, "--seed", help="Sampling seed (default 0)."),
+        temperature: float | None = typer.Option(None, "--temperature",
                                                     help="Sampling temperature."),
         tracker: str = typer.Option("none", "--tracker", help="Physics tracking after the "
                                     "keyframes (only 'none' so far)."),
-        resume: Optional[Path] = typer.Option(None, "--resume", help="Continue the interrupted "
+        resume: Path | None = typer.Option(None, "--resume", help="Continue the interrupted "
                                               "run in this folder."),
         no_cache: bool = typer.Option(False, "--no-cache", help="Neither read nor write the "
                                       "model answer cache."),
-        ablation: Optional[str] = typer.Option(None, "--ablation", help="no-body-part-"
+        ablation: str | None = typer.Option(None, "--ablation", help="no-body-part-"
                                                "descriptions or no-visual-feedback."),
-        image_size: Optional[int] = typer.Option(None, "--image-size", help="Picture side in "
+        image_size: int | None = typer.Option(None, "--image-size", help="Picture side in "
                                                  "pixels (default 512)."),
         as_json: bool = typer.Option(False, "--json", help="Print one JSON object."),
     ) -> None:
@@ -96,7 +96,7 @@ def register(app: typer.Typer, *, bench_app: typer.Typer, eval_app: typer.Typer)
     @bench_app.command("agents")
     def bench_agents_cmd(
         image_size: int = typer.Option(512, "--image-size"),
-        motion: Optional[list[str]] = typer.Option(None, "--motion", help="Only these motions."),
+        motion: list[str] | None = typer.Option(None, "--motion", help="Only these motions."),
         as_json: bool = typer.Option(False, "--json", help="Print one JSON object."),
     ) -> None:
         """Builtin planner over its catalogue: keyframes, calls, commands, s per keyframe."""

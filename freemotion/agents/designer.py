@@ -22,6 +22,7 @@ from freemotion.agents.spec import (
 )
 from freemotion.errors import RunError
 from freemotion.llm import Message
+from freemotion.llm.types import Role
 
 #: ``D_0`` of the paper.
 INITIAL_DESCRIPTION = "The humanoid is standing on the ground."
@@ -37,7 +38,7 @@ class AgentError(RunError):
 class Turn:
     """One stored conversation turn: role, text and the stored paths of its images."""
 
-    role: str
+    role: Role
     text: str
     images: list[str] = field(default_factory=list)
 

@@ -18,13 +18,13 @@ from typing import Any
 
 import numpy as np
 
+from freemotion.agents import store as files
 from freemotion.agents.animator import DEFAULT_COMMANDS_PER_PART, PROGRESS_STAGE, SubAnimator
 from freemotion.agents.caller import ModelCaller, RunStats
 from freemotion.agents.coordinates import format_joint_coordinates
 from freemotion.agents.designer import INITIAL_DESCRIPTION, KeyframeDesigner, Turn
 from freemotion.agents.prompts import ANIMATOR_PROMPT, DESIGNER_PROMPT, copy_prompts, load_prompt
 from freemotion.agents.spec import DesignDone, KeyframeSpec
-from freemotion.agents import store as files
 from freemotion.agents.store import RunStore
 from freemotion.body.kinematics import KinematicModel
 from freemotion.body.mjcf import ModelParts
@@ -97,7 +97,7 @@ class KeyframeSettings:
         return asdict(self)
 
     @classmethod
-    def from_dict(cls, d: dict[str, Any]) -> "KeyframeSettings":
+    def from_dict(cls, d: dict[str, Any]) -> KeyframeSettings:
         names = {f.name for f in fields(cls)}
         return cls(**{k: v for k, v in d.items() if k in names})
 
@@ -121,7 +121,7 @@ class KeyframeRecord:
                 "pose": self.pose.to_dict(), "pose_exact": _exact(self.pose)}
 
     @classmethod
-    def from_dict(cls, d: dict[str, Any]) -> "KeyframeRecord":
+    def from_dict(cls, d: dict[str, Any]) -> KeyframeRecord:
         pose = _from_exact(d["pose_exact"]) if "pose_exact" in d else Pose.from_dict(d["pose"])
         return cls(int(d["index"]), pose, float(d["interval_s"]), float(d["time_s"]),
                    d.get("description", ""),
@@ -149,7 +149,7 @@ class KeyframeRun:
         return np.array([k.time_s for k in self.keyframes])
 
     @classmethod
-    def load(cls, directory: Path | str) -> "KeyframeRun":
+    def load(cls, directory: Path | str) -> KeyframeRun:
         store = RunStore(directory)
         if not store.exists(files.KEYFRAMES):
             raise SessionError(f"{directory} holds no {files.KEYFRAMES}")

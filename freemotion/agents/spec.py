@@ -59,7 +59,8 @@ _LABELS: tuple[tuple[str, re.Pattern[str]], ...] = tuple(
 _INTERVAL = re.compile(r"time\s+interval\b.*?(" + _NUM + r")\s*(?:s\b|sec|secs|seconds?)",
                        re.IGNORECASE | re.DOTALL)
 _ROTATION = re.compile(r"rotates?\s+(?:by\s+)?(" + _NUM + r")\s*(?:degrees?|deg|°)\s*"
-                       r"(?:to\s+(?:the|its)\s+|toward(?:s)?\s+(?:the\s+)?)?([a-z]+)", re.IGNORECASE)
+                       r"(?:to\s+(?:the|its)\s+|toward(?:s)?\s+(?:the\s+)?)?([a-z]+)",
+                       re.IGNORECASE)
 _MOVE_PART = re.compile(r"(" + _NUM + r")\s*(?:m\b|meters?|metres?)\s*(?:to\s+(?:the|its)\s+)?"
                         r"([a-z]+)", re.IGNORECASE)
 _MOVE_DIRS: dict[str, tuple[int, float]] = {
@@ -142,7 +143,7 @@ class KeyframeSpec:
         return d
 
     @classmethod
-    def from_dict(cls, d: dict) -> "KeyframeSpec":
+    def from_dict(cls, d: dict) -> KeyframeSpec:
         rot = d.get("pelvis_rotation")
         mv = d.get("pelvis_movement")
         return cls(general=d["general"], interval_s=float(d["interval_s"]),

@@ -58,7 +58,8 @@ class KinematicModel:
 
     def __init__(self, skeleton: Skeleton = SKELETON):
         self.skeleton = skeleton
-        self.model = mujoco.MjModel.from_xml_string(humanoid_xml(actuators=False, skeleton=skeleton))
+        self.model = mujoco.MjModel.from_xml_string(
+            humanoid_xml(actuators=False, skeleton=skeleton))
         self.data = mujoco.MjData(self.model)
         self.layout = QposLayout(self.model, skeleton)
         self._pose: Pose | None = None

@@ -224,5 +224,6 @@ class Pose:
         try:
             data = json.loads(text)
         except json.JSONDecodeError as e:
-            raise PoseError(f"pose JSON is malformed at line {e.lineno}, column {e.colno}: {e.msg}") from None
+            raise PoseError(f"pose JSON is malformed at line {e.lineno}, column {e.colno}: "
+                            f"{e.msg}") from None
         return cls.from_dict(data)

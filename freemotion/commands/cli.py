@@ -38,7 +38,7 @@ def register(app: typer.Typer, *, bench_app: typer.Typer, eval_app: typer.Typer)
             start = Pose.from_json(pose) if pose else Pose.standing()
         except (OSError, CommandError, PoseError) as e:
             console.print(f"[red]error:[/red] {e}")
-            raise typer.Exit(2)
+            raise typer.Exit(2) from None
         session = run_pose_session(items, out, start, labels=labels, size=size,
                                    log=console.print)
         if as_json:

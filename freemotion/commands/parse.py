@@ -45,7 +45,8 @@ def _allowed_text(part: str) -> str:
 
 
 def _vector(text: str, label: str, command: PartCommand) -> tuple[float, float, float]:
-    m = re.search(label + r"\s*[:=]?\s*\{?\s*(?:\[[^\]]*\]\s*:\s*)?\[([^\]]*)\]", text, re.IGNORECASE)
+    m = re.search(label + r"\s*[:=]?\s*\{?\s*(?:\[[^\]]*\]\s*:\s*)?\[([^\]]*)\]", text,
+                  re.IGNORECASE)
     if m is None:
         raise CommandError(f"command{command.number} ({command.name}) needs '{label} [a, b, c]' "
                            f"with three numbers; the format is: {command.format}")
@@ -144,7 +145,8 @@ def build(kind: CommandKind, fields: dict[str, Any], part: str,
         mv = _three_numbers(fields["movement"], "movement") if not isinstance(
             fields["movement"], tuple) else fields["movement"]
         _check_movement(mv)
-        return JointMovement(joint, mv) if kind == "joint_movement" else EndEffectorMovement(joint, mv)
+        return (JointMovement(joint, mv) if kind == "joint_movement"
+                else EndEffectorMovement(joint, mv))
     if kind in ("pelvis_with_support", "pelvis_without_support"):
         rot = fields.get("rotation", (0.0, 0.0, 0.0))
         mv = fields.get("movement", (0.0, 0.0, 0.0))
@@ -267,7 +269,8 @@ def parse_json(data: Any, part: str) -> Command:
         "support": data.get("support", data.get("support_points", [])),
         "degrees": data.get("degrees", data.get("roll_degree", data.get("rotate_degree"))),
     }
-    if kind in ("joint_movement", "end_effector_movement", "joint_roll") and fields["joint"] is None:
+    if (kind in ("joint_movement", "end_effector_movement", "joint_roll")
+            and fields["joint"] is None):
         raise CommandError(f"{catalog.NAMES[kind]} needs a 'joint'")
     if kind in ("joint_roll", "camera_rotation") and fields["degrees"] is None:
         raise CommandError(f"{catalog.NAMES[kind]} needs 'degrees'")

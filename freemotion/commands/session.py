@@ -9,9 +9,10 @@ step and skipped: the pose stays as it was and nothing already written is lost.
 from __future__ import annotations
 
 import json
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable, Sequence
+from typing import Any
 
 from freemotion.body.pose import Pose
 from freemotion.body.skeleton import BODY_PART_ORDER

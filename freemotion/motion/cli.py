@@ -111,13 +111,14 @@ def register(app: typer.Typer, *, bench_app: typer.Typer, eval_app: typer.Typer)
 
     @bench_app.command("motion")
     def bench_cmd(
-        folder: Path = typer.Option(cmu_dir(), help="Folder of BVH files."),
+        folder: Path | None = typer.Option(None, help="Folder of BVH files (default: the "
+                                           "shared CMU clips)."),
         as_json: bool = typer.Option(True, "--json/--table", help="JSON (default) or a table."),
     ) -> None:
         """Import every BVH of a folder; timings, speeds and plausibility metrics."""
         from freemotion.motion.bench import bench_cmu
 
-        result = bench_cmu(folder)
+        result = bench_cmu(folder if folder is not None else cmu_dir())
         if as_json:
             typer.echo(json.dumps(result))
         else:

@@ -63,7 +63,8 @@ class Clip:
                 or self.angles.shape != (t, n, 3)):
             raise ClipError(
                 f"clip arrays disagree: root_pos {self.root_pos.shape}, root_quat "
-                f"{self.root_quat.shape}, angles {self.angles.shape}; expected (T,3), (T,4), (T,{n},3)")
+                f"{self.root_quat.shape}, angles {self.angles.shape}; "
+                f"expected (T,3), (T,4), (T,{n},3)")
         if t == 0:
             raise ClipError("a clip needs at least one frame")
         if not (np.isfinite(self.fps) and self.fps > 0):
@@ -97,7 +98,8 @@ class Clip:
     def from_poses(cls, poses: list[Pose], fps: float, meta: dict | None = None) -> Clip:
         if not poses:
             raise ClipError("a clip needs at least one pose")
-        return cls(fps, np.stack([p.root_pos for p in poses]), np.stack([p.root_quat for p in poses]),
+        return cls(fps, np.stack([p.root_pos for p in poses]),
+                   np.stack([p.root_quat for p in poses]),
                    np.stack([p.angles for p in poses]), dict(meta or {}))
 
     def slice(self, start: int, stop: int | None = None) -> Clip:

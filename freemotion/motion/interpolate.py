@@ -33,8 +33,7 @@ from freemotion.body.frames import quat_wxyz_to_xyzw, quat_xyzw_to_wxyz
 from freemotion.body.pose import HINGE_HI, HINGE_LO, Pose
 from freemotion.body.skeleton import SKELETON
 from freemotion.motion.clip import Clip, ClipError
-from freemotion.motion.euler import (HINGE_ORDERS, align_quat_signs, euler_candidates,
-                                     wrap_near)
+from freemotion.motion.euler import HINGE_ORDERS, align_quat_signs, euler_candidates, wrap_near
 
 #: The product's frame rate (the paper interpolates keyframes to 20 fps).
 DEFAULT_FPS = 20.0

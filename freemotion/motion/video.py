@@ -8,7 +8,7 @@ in ``.gif``, a GIF is written instead (next to the requested path, with a ``.gif
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterable, Iterator
 from pathlib import Path
 from typing import Any
 
@@ -22,7 +22,7 @@ DEFAULT_SIZE_PX = 512
 
 class VideoError(ClipError):
     """A video that cannot be written or made (bad size, bad or differing frame rates, no frames);
-    also the error of :mod:`freemotion.physics.video`."""
+    also the error of :mod:`freemotion.motion.side_by_side`."""
 
 
 def ffmpeg_available() -> bool:
@@ -64,6 +64,18 @@ def _write_gif(frames: Iterator[np.ndarray], path: Path, fps: float) -> None:
                    duration=max(1, round(1000.0 / fps)), optimize=False)
 
 
+def write_frames(frames: Iterable[np.ndarray], path: str | Path, fps: float) -> Path:
+    """Write (H, W, 3) uint8 ``frames`` to ``path`` as MP4, or as GIF when the path ends in
+    ``.gif`` or ffmpeg is missing (then with a ``.gif`` suffix); returns the path written."""
+    path = Path(path)
+    gif = path.suffix.lower() == ".gif" or not ffmpeg_available()
+    if gif and path.suffix.lower() != ".gif":
+        path = path.with_suffix(".gif")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    (_write_gif if gif else _write_mp4)(iter(frames), path, float(fps))
+    return path
+
+
 def _default_renderer(width: int, height: int) -> Any:
     from freemotion.render import Renderer
 
@@ -89,10 +101,6 @@ def export_video(clip: Clip, path: str | Path, *, fps: float | None = None,
         raise VideoError(f"fps must be a positive number, got {fps!r}")
     c = clip if fps is None else resample(clip, float(fps))
     n = c.num_frames if max_frames is None else max(1, min(int(max_frames), c.num_frames))
-    gif = path.suffix.lower() == ".gif" or not ffmpeg_available()
-    if gif and path.suffix.lower() != ".gif":
-        path = path.with_suffix(".gif")
-    path.parent.mkdir(parents=True, exist_ok=True)
     r = (renderer or _default_renderer)(int(width), int(height))
 
     def frames() -> Iterator[np.ndarray]:
@@ -110,9 +118,8 @@ def export_video(clip: Clip, path: str | Path, *, fps: float | None = None,
                 yield np.asarray(img, dtype=np.uint8)
 
     try:
-        (_write_gif if gif else _write_mp4)(frames(), path, float(c.fps))
+        return write_frames(frames(), path, float(c.fps))
     finally:
         close = getattr(r, "close", None)
         if close is not None:
             close()
-    return path

@@ -31,9 +31,9 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
+from freemotion.body.kinematics import QposLayout  # noqa: E402
 from freemotion.body.mjcf import ModelParts, humanoid_xml  # noqa: E402
 from freemotion.body.pose import Pose  # noqa: E402
-from freemotion.body.kinematics import QposLayout  # noqa: E402
 from freemotion.body.skeleton import SKELETON, Skeleton  # noqa: E402
 
 #: Simulation timestep (s): 120 Hz.
@@ -112,7 +112,8 @@ def sensor_xml(skeleton: Skeleton = SKELETON) -> str:
 
 def character_parts(skeleton: Skeleton = SKELETON) -> ModelParts:
     """The simulation-only MJCF fragments: contact exclusions and body-position sensors."""
-    excludes = "".join(f'<exclude body1="{a}" body2="{b}"/>' for a, b in rest_overlap_pairs(skeleton))
+    excludes = "".join(f'<exclude body1="{a}" body2="{b}"/>'
+                       for a, b in rest_overlap_pairs(skeleton))
     return ModelParts(extra_xml=f"<contact>{excludes}</contact>{sensor_xml(skeleton)}")
 
 

@@ -36,7 +36,8 @@ class HeightSource(Protocol):
 
 @dataclass(frozen=True)
 class HeightMap:
-    """Grid layout: ``rows`` × ``cols`` points ``spacing`` metres apart (default 11 × 11 at 0.1 m)."""
+    """Grid layout: ``rows`` × ``cols`` points ``spacing`` metres apart
+    (default 11 × 11 at 0.1 m)."""
 
     rows: int = 11
     cols: int = 11
@@ -54,7 +55,8 @@ class HeightMap:
         return np.stack([xx.ravel(), yy.ravel()], axis=1)
 
     def world_points(self, pelvis_pos: np.ndarray, heading: float) -> np.ndarray:
-        """(rows*cols, 2) world (x, y) of the grid points for a pelvis position and heading (rad)."""
+        """(rows*cols, 2) world (x, y) of the grid points for a pelvis position and heading
+        (rad)."""
         c, s = np.cos(heading), np.sin(heading)
         g = self.local_grid()
         return np.stack([pelvis_pos[0] + c * g[:, 0] - s * g[:, 1],
@@ -83,7 +85,8 @@ def ray_heights(model: mujoco.MjModel, data: mujoco.MjData, xy: np.ndarray,
                 z_from: float = 10.0) -> np.ndarray:
     """(N,) height of the first scene geom hit by a vertical ray cast down from ``z_from`` at each
     (x, y) (``mj_ray`` restricted to the scene geom group, so the humanoid is never hit); NaN where
-    nothing is hit. ``data`` must have had ``mj_forward`` (geom poses). ``mj_multiRay`` casts many directions from one point, which does not fit a grid
+    nothing is hit. ``data`` must have had ``mj_forward`` (geom poses). ``mj_multiRay`` casts
+    many directions from one point, which does not fit a grid
     of vertical rays, so this loops over ``mj_ray``: slower than :meth:`HeightMap.sample`, meant
     for arbitrary geometry and for checking it."""
     xy = np.atleast_2d(np.asarray(xy, dtype=float))

@@ -76,7 +76,8 @@ class Scene:
 
     def __post_init__(self) -> None:
         if self.type not in SCENE_TYPES:
-            raise SceneError(f"unknown scene type {self.type!r}; types are: {', '.join(SCENE_TYPES)}")
+            raise SceneError(f"unknown scene type {self.type!r}; "
+                             f"types are: {', '.join(SCENE_TYPES)}")
         if not isinstance(self.params, dict):
             raise SceneError("scene params must be a mapping of name: value")
         if isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer)):
@@ -86,11 +87,13 @@ class Scene:
         if self.type == "terrain":
             kind = self.params.get("kind", "rough")
             if kind not in TERRAIN_KINDS:
-                raise SceneError(f"unknown terrain kind {kind!r}; kinds are: {', '.join(TERRAIN_KINDS)}")
+                raise SceneError(f"unknown terrain kind {kind!r}; "
+                                 f"kinds are: {', '.join(TERRAIN_KINDS)}")
             allowed |= set(_TERRAIN_PARAMS[kind])
         unknown = sorted(set(self.params) - allowed)
         if unknown:
-            raise SceneError(f"{self.type} scene: unknown params {unknown}; allowed: {sorted(allowed)}")
+            raise SceneError(f"{self.type} scene: unknown params {unknown}; "
+                             f"allowed: {sorted(allowed)}")
         # Build now so that a bad value fails here, with the scene's name for it.
         _ = self.geometry
 
@@ -117,7 +120,8 @@ class Scene:
             raise SceneError(f"{source}: a scene must be a mapping with keys type, params, seed")
         fmt = data.get("format", SCENE_FORMAT)
         if fmt != SCENE_FORMAT:
-            raise SceneError(f"{source}: unsupported scene format {fmt!r}; expected {SCENE_FORMAT!r}")
+            raise SceneError(f"{source}: unsupported scene format {fmt!r}; "
+                             f"expected {SCENE_FORMAT!r}")
         extra = sorted(set(data) - {"format", "type", "params", "seed"})
         if extra:
             raise SceneError(f"{source}: unknown keys {extra}; allowed: format, type, params, seed")
@@ -155,7 +159,8 @@ class Scene:
         except yaml.YAMLError as e:
             mark = getattr(e, "problem_mark", None)
             where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
-            raise SceneError(f"{path}: malformed scene file{where}: {getattr(e, 'problem', e)}") from None
+            raise SceneError(f"{path}: malformed scene file{where}: "
+                             f"{getattr(e, 'problem', e)}") from None
         return cls.from_dict(data, source=str(path))
 
     @classmethod
@@ -218,7 +223,8 @@ def _range(p: dict, key: str) -> tuple[float, float]:
 
 
 def _pair(v: Any, what: str) -> tuple[float, float]:
-    """``v`` as two floats, or a :class:`SceneError` naming ``what`` (e.g. "[length, width] in m")."""
+    """``v`` as two floats, or a :class:`SceneError` naming ``what``
+    (e.g. "[length, width] in m")."""
     try:
         a, b = (float(x) for x in v)
     except (TypeError, ValueError):
@@ -235,10 +241,12 @@ def _build(kind: str, p: dict[str, Any], seed: int) -> SceneGeometry:
         try:
             length, width = (float(v) for v in p["size"])
         except (TypeError, ValueError):
-            raise SceneError(f"terrain size must be [length, width] in metres, got {p['size']!r}") from None
+            raise SceneError(f"terrain size must be [length, width] in metres, "
+                             f"got {p['size']!r}") from None
         grid = terrain.TerrainGrid(x0=float(p["x0"]), length=length, width=width,
                                    resolution=float(p["resolution"]))
-        if grid.resolution <= 0 or grid.length <= 2 * grid.resolution or grid.width <= 2 * grid.resolution:
+        if (grid.resolution <= 0 or grid.length <= 2 * grid.resolution
+                or grid.width <= 2 * grid.resolution):
             raise SceneError("terrain needs resolution > 0 and length, width > 2 * resolution")
         if (grid.length / grid.resolution + 1) * (grid.width / grid.resolution + 1) > 2e6:
             raise SceneError("terrain grid over 2 million points; raise resolution or shrink it")

@@ -106,7 +106,8 @@ def body_state(model: mujoco.MjModel, data: mujoco.MjData, body_ids: np.ndarray)
                      lin_vel=vel[:, 3:].copy(), ang_vel=vel[:, :3].copy())
 
 
-def clip_qvel(model: mujoco.MjModel, qpos_a: np.ndarray, qpos_b: np.ndarray, dt: float) -> np.ndarray:
+def clip_qvel(model: mujoco.MjModel, qpos_a: np.ndarray, qpos_b: np.ndarray,
+              dt: float) -> np.ndarray:
     """Generalised velocity taking ``qpos_a`` to ``qpos_b`` in ``dt`` seconds
     (``mj_differentiatePos``: root linear and angular velocity, hinge rates)."""
     qvel = np.zeros(model.nv)

@@ -18,7 +18,7 @@ if TYPE_CHECKING:  # pragma: no cover
     from rich.live import Live
     from rich.table import Table
 
-    from freemotion.api import Result
+    from freemotion.pipeline.run import Result
 
 
 @dataclass
@@ -58,7 +58,7 @@ class PipelineProgress:
         self.state = DisplayState()
         self._live: Live | None = None
 
-    def __enter__(self) -> "PipelineProgress":
+    def __enter__(self) -> PipelineProgress:
         if self.enabled:
             from rich.live import Live
 

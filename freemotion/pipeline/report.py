@@ -42,14 +42,14 @@ class MotionSource(str, Enum):
     TRACKING_FAILED = "tracking_failed"
 
     @classmethod
-    def of(cls, tracking: "TrackingReport | None") -> "MotionSource":
+    def of(cls, tracking: TrackingReport | None) -> MotionSource:
         """The source a run with this tracking outcome uses."""
         if tracking is None or not tracking.ran:
             return cls.NOT_TRACKED
         return cls.TRACKED if tracking.success else cls.TRACKING_FAILED
 
     @classmethod
-    def from_text(cls, text: str) -> "MotionSource":
+    def from_text(cls, text: str) -> MotionSource:
         """The source a ``report.json`` sentence names (see :meth:`describe`)."""
         if text == "tracked":
             return cls.TRACKED
@@ -60,7 +60,7 @@ class MotionSource(str, Enum):
         raise ValueError(f"unknown motion source {text!r} in report.json; expected 'tracked' "
                          "or 'kinematic (…)'")
 
-    def describe(self, tracking: "TrackingReport | None") -> str:
+    def describe(self, tracking: TrackingReport | None) -> str:
         """The sentence ``report.json`` keeps under ``motion_source``."""
         if self is MotionSource.TRACKED:
             return "tracked"
@@ -109,12 +109,12 @@ class TrackingReport:
         return bool(self.tracker) and self.tracker != NO_TRACKER
 
     @classmethod
-    def none(cls) -> "TrackingReport":
+    def none(cls) -> TrackingReport:
         """The report of a run without tracking."""
         return cls(NO_TRACKER)
 
     @classmethod
-    def from_dict(cls, data: dict[str, Any]) -> "TrackingReport":
+    def from_dict(cls, data: dict[str, Any]) -> TrackingReport:
         known = {k: data[k] for k in _TRACKING_KEYS if k in data}
         extra = {k: v for k, v in data.items() if k not in _TRACKING_KEYS}
         tracker = str(known.pop("tracker", ""))
@@ -141,7 +141,7 @@ class PlausibilityReport:
     extra: dict[str, Any] = field(default_factory=dict)
 
     @classmethod
-    def from_dict(cls, data: dict[str, Any]) -> "PlausibilityReport":
+    def from_dict(cls, data: dict[str, Any]) -> PlausibilityReport:
         return cls(dict(data.get("kinematic", {})),
                    dict(data["tracked"]) if data.get("tracked") is not None else None,
                    {k: v for k, v in data.items() if k not in ("kinematic", "tracked")})
@@ -206,18 +206,18 @@ class RunReport:
         calls = (self.agents or {}).get("model_calls")
         return None if calls is None else int(calls)
 
-    def load_scene(self) -> "Scene":
+    def load_scene(self) -> Scene:
         """The run's scene (flat ground when the report does not say)."""
         from freemotion.physics.scene import Scene
 
         return Scene.from_dict(self.scene) if self.scene else Scene.flat()
 
-    def scene_parts(self) -> "ModelParts | None":
+    def scene_parts(self) -> ModelParts | None:
         """The scene's objects for a renderer, None when the report names no scene."""
         return self.load_scene().parts() if self.scene else None
 
     @classmethod
-    def from_dict(cls, data: dict[str, Any]) -> "RunReport":
+    def from_dict(cls, data: dict[str, Any]) -> RunReport:
         """The report of a ``report.json`` (of this or an older version of the pipeline)."""
         tracking = data.get("tracking")
         source = data.get("motion_source")

@@ -45,12 +45,12 @@ class PipelineError(FreeMotionError, RuntimeError):
 
 @dataclass(frozen=True)
 class RunFolder:
-    """One run's folder (see :mod:`freemotion.api` for what it holds)."""
+    """One run's folder (:mod:`freemotion.api` lists what it holds)."""
 
     path: Path
 
     @classmethod
-    def open(cls, out: str | Path | None, *, resume: bool) -> "RunFolder":
+    def open(cls, out: str | Path | None, *, resume: bool) -> RunFolder:
         """The folder ``out`` (default ``runs/<timestamp>``), created. Without ``resume`` it
         must be new or empty: nothing of another run is overwritten."""
         path = Path(out) if out is not None else Path("runs") / time.strftime("%Y%m%d-%H%M%S")

@@ -160,7 +160,7 @@ def interpolate(ctx: StageContext, run: KeyframeRun, fps: float = 20.0) -> Clip:
                 stage.skip()
                 return saved
         times = run.times_s
-        intervals = [float(b - a) for a, b in zip(times[:-1], times[1:])]
+        intervals = [float(b - a) for a, b in zip(times[:-1], times[1:], strict=True)]
         kinematic = interpolate_keyframes(run.poses, intervals, fps=fps,
                                           meta={"instruction": ctx.report.instruction,
                                                 "source": "keyframes"})

@@ -8,8 +8,12 @@ side-by-side videos and the offline voting page of the paper's user study.
 
 from freemotion.tasks.cases import TASKS, Case, TaskError, select
 from freemotion.tasks.compare import CompareError, compare_runs
-from freemotion.tasks.metrics import (SUCCESS_DISTANCE_M, contact_error, contact_metrics,
-                                      stepping_metrics)
+from freemotion.tasks.metrics import (
+                                      SUCCESS_DISTANCE_M,
+                                      contact_error,
+                                      contact_metrics,
+                                      stepping_metrics,
+)
 from freemotion.tasks.suite import run_task, task_cases
 
 __all__ = ["TASKS", "Case", "CompareError", "SUCCESS_DISTANCE_M", "TaskError", "compare_runs",

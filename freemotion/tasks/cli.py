@@ -3,13 +3,14 @@
 from __future__ import annotations
 
 import json
+from collections.abc import Callable
 
 import typer
 
 from freemotion.tasks.cases import TASKS
 
 
-def _task_command(task: str):
+def _task_command(task: str) -> Callable[..., None]:
     def command(
         llm: str = typer.Option(None, "--llm", help="Model spec (default: configured, else "
                                 "builtin)."),
@@ -51,7 +52,7 @@ def _task_command(task: str):
             if message is None:
                 raise
             console.print(f"[red]error:[/red] {message}")
-            raise typer.Exit(1)
+            raise typer.Exit(1) from None
         if as_json:
             slim = {k: v for k, v in data.items() if k != "rows"}
             slim["rows"] = [{k: r.get(k) for k in ("name", "status", "reason", "evaluation")
@@ -105,8 +106,9 @@ def register(app: typer.Typer, *, bench_app: typer.Typer, eval_app: typer.Typer)
                                   (lambda name: console.print(f"case {name}")))
         except (CompareError, OSError) as e:
             console.print(f"[red]error:[/red] {e}")
-            raise typer.Exit(1)
+            raise typer.Exit(1) from None
         if as_json:
             typer.echo(json.dumps(result, indent=2))
             return
-        console.print(f"{len(result['cases'])} cases; open {Path(result['page']).resolve().as_uri()}")
+        page = Path(result["page"]).resolve().as_uri()
+        console.print(f"{len(result['cases'])} cases; open {page}")

@@ -19,9 +19,11 @@ from __future__ import annotations
 import html
 import json
 import shutil
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
+import numpy.typing as npt
 
 from freemotion.errors import InputError
 from freemotion.pipeline.run_folder import REPORT, RunFolder
@@ -94,11 +96,12 @@ def side_by_side(left: Path, right: Path, out: Path, caption: str, fps: float = 
     gap = np.full((h, 8, 3), 255, dtype=np.uint8)
     frames = [np.vstack([top, np.hstack([pad(a[min(i, len(a) - 1)]), gap,
                                          pad(b[min(i, len(b) - 1)])])]) for i in range(n)]
-    frames = [f[: f.shape[0] // 2 * 2, : f.shape[1] // 2 * 2] for f in frames]  # even sizes
+    even: list[npt.ArrayLike] = [f[: f.shape[0] // 2 * 2, : f.shape[1] // 2 * 2]
+                                 for f in frames]  # even sizes for the encoder
     if out.suffix == ".gif":
-        iio2.mimsave(out, frames, duration=1.0 / fps)
+        iio2.mimsave(out, even, duration=1.0 / fps)
     else:
-        iio2.mimsave(out, frames, fps=fps, macro_block_size=1)
+        iio2.mimsave(out, even, fps=fps, macro_block_size=1)
     return out
 
 
@@ -150,15 +153,18 @@ document.getElementById('download').addEventListener('click', () => {{
 _CASE = """<div class="case"><div class="prompt"><b>{i}.</b> {prompt}</div>
 <div class="pair">
 <figure><video src="{v1}" controls loop muted playsinline></video>
-<figcaption><label><input type="radio" name="{name}" value="1"> Motion 1</label></figcaption></figure>
+<figcaption><label><input type="radio" name="{name}" value="1"> Motion 1</label></figcaption>
+</figure>
 <figure><video src="{v2}" controls loop muted playsinline></video>
-<figcaption><label><input type="radio" name="{name}" value="2"> Motion 2</label></figcaption></figure>
+<figcaption><label><input type="radio" name="{name}" value="2"> Motion 2</label></figcaption>
+</figure>
 </div></div>"""
 
 
 def compare_runs(dir_a: str | Path, dir_b: str | Path, out: str | Path, *,
                  cases: list[str] | None = None, seed: int = 0, side_by_side_videos: bool = True,
-                 embed: bool = False, progress=None) -> dict:
+                 embed: bool = False,
+                 progress: Callable[[str], None] | None = None) -> dict:
     """Build the comparison of two task folders in ``out`` (see the module docstring).
 
     ``embed``: put the videos into the page as data URIs (one file to send to volunteers).

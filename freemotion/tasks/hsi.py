@@ -59,7 +59,8 @@ class HsiTask:
 HSI_TASKS: dict[str, HsiTask] = {
     "sit": HsiTask("sit", "Sit", "pelvis", ("chair", "stool", "sofa"), "seat",
                    "A person sits on the {noun}"),
-    "lie": HsiTask("lie", "Lie Down", "head", ("bed",), "pillow", "A person lies down on the {noun}"),
+    "lie": HsiTask("lie", "Lie Down", "head", ("bed",), "pillow",
+                   "A person lies down on the {noun}"),
     "reach": HsiTask("reach", "Reach", "right_fingers", ("box", "cylinder", "sphere"), "object",
                      "A person reaches for the {noun} with the right hand"),
 }
@@ -151,7 +152,7 @@ def task_text(task: str, group: list[ObjectSpec], target: np.ndarray) -> str:
     ox, oy = c * off[0] + s * off[1], -s * off[0] + c * off[1]
     hx, hy = td["depth"] / 2, td["width"] / 2
     edges = {(1.0, 0.0): hx - ox, (-1.0, 0.0): hx + ox, (0.0, 1.0): hy - oy, (0.0, -1.0): hy + oy}
-    normal = min(edges, key=edges.get)
+    normal = min(edges, key=lambda d: edges[d])
     approach = _world_dir(table.yaw, normal)
     return (head + f"The point is the centre of the top of the {noun} standing on a table "
             f"{td['height']:.2f} m high, {edges[normal]:.2f} m in from the table's edge. "

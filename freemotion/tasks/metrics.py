@@ -12,10 +12,15 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from freemotion.body.skeleton import SKELETON
 from freemotion.motion.clip import Clip
+
+if TYPE_CHECKING:
+    from freemotion.physics.scene import Scene
 
 #: HSI success: the target joint within this distance of the target point (m).
 SUCCESS_DISTANCE_M = 0.20
@@ -44,11 +49,11 @@ def contact_metrics(clip: Clip, joint: str, target: np.ndarray) -> dict:
             "min_distance_m": float(dist.min()), "frames": int(clip.num_frames)}
 
 
-def stone_rectangles(scene) -> list[tuple[np.ndarray, float, np.ndarray, float]]:
+def stone_rectangles(scene: Scene) -> list[tuple[np.ndarray, float, np.ndarray, float]]:
     """Per stone (the start platform first): top centre (x, y), yaw, half sizes (hx, hy) and top
     height, read from the scene's ``stone<i>`` boxes."""
     prims = {p.name: p for p in scene.geometry.primitives}
-    out = []
+    out: list[tuple[np.ndarray, float, np.ndarray, float]] = []
     i = 0
     while f"stone{i}" in prims:
         p = prims[f"stone{i}"]
@@ -57,7 +62,7 @@ def stone_rectangles(scene) -> list[tuple[np.ndarray, float, np.ndarray, float]]
     return out
 
 
-def feet_on_stones(joints: np.ndarray, scene) -> np.ndarray:
+def feet_on_stones(joints: np.ndarray, scene: Scene) -> np.ndarray:
     """(T, n_stones) bool: whether a foot stands on each stone in each frame; ``joints`` is the
     (T, 24, 3) world joint positions."""
     stones = stone_rectangles(scene)
@@ -75,13 +80,13 @@ def feet_on_stones(joints: np.ndarray, scene) -> np.ndarray:
     return out
 
 
-def stepping_metrics(clip: Clip, scene) -> dict:
+def stepping_metrics(clip: Clip, scene: Scene) -> dict:
     """``reached`` (per stone after the platform), ``stones_reached``, ``n_stones``, ``fell``
     (the scene's :meth:`~freemotion.physics.scene.Scene.fell_off` in any frame, with
     ``fell_frame``) and ``success`` (every stone reached, no fall)."""
     joints = clip.joint_positions()
     on = feet_on_stones(joints, scene)
-    reached = [bool(x) for x in on[:, 1:].any(axis=0)]
+    reached = [bool(x) for x in np.any(on[:, 1:], axis=0).tolist()]
     fell_frame = next((t for t in range(len(joints)) if scene.fell_off(joints[t])), None)
     return {"reached": reached, "stones_reached": int(sum(reached)), "n_stones": len(reached),
             "fell": fell_frame is not None, "fell_frame": fell_frame,

@@ -22,6 +22,7 @@ import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from types import TracebackType
 from typing import TYPE_CHECKING, Any
 
 from freemotion.tasks.cases import Case
@@ -123,8 +124,8 @@ def run_case(case: Case, folder: Path, settings: RunSettings, *, spec: str, buil
              say: Callable[[str, str], None] | None = None) -> dict:
     """Run one case in ``folder`` (resuming what is there) and return its row (also written to
     ``folder/case.json``). Errors of the run become a ``failed`` row with the message."""
-    from freemotion.api import generate
     from freemotion.physics.scene import Scene
+    from freemotion.pipeline.run import generate
 
     row: dict[str, Any] = {"name": case.name, "label": case.label, "group": case.group,
                            "instruction": case.instruction, "meta": dict(case.meta)}
@@ -189,8 +190,13 @@ class CaseProgress:
 
     def __init__(self, total: int, *, enabled: bool = True, title: str = "cases"):
         from rich.console import Console
-        from rich.progress import (BarColumn, MofNCompleteColumn, Progress, TextColumn,
-                                   TimeElapsedColumn)
+        from rich.progress import (
+            BarColumn,
+            MofNCompleteColumn,
+            Progress,
+            TextColumn,
+            TimeElapsedColumn,
+        )
 
         self.enabled = enabled
         self.progress = Progress(TextColumn("[bold]{task.fields[title]}"), BarColumn(),
@@ -199,12 +205,13 @@ class CaseProgress:
                                  console=Console(stderr=True), disable=not enabled)
         self.task = self.progress.add_task("", total=total, title=title)
 
-    def __enter__(self) -> "CaseProgress":
+    def __enter__(self) -> CaseProgress:
         self.progress.__enter__()
         return self
 
-    def __exit__(self, *exc) -> None:
-        self.progress.__exit__(*exc)
+    def __exit__(self, kind: type[BaseException] | None, error: BaseException | None,
+                 tb: TracebackType | None) -> None:
+        self.progress.__exit__(kind, error, tb)
 
     def case(self, name: str) -> Callable[[str, str], None]:
         self.progress.update(self.task, description=name)

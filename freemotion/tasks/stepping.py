@@ -24,11 +24,15 @@ The designer is told the stones' top centres in the task text (agent frame).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from freemotion.body.frames import mj_to_agent
 from freemotion.tasks.cases import Case
+
+if TYPE_CHECKING:
+    from freemotion.physics.scene import Scene
 
 #: Stones after the start platform in each run.
 N_STONES = 5
@@ -97,7 +101,7 @@ def distances(spec: tuple[float, float, float] | str) -> list[float]:
     return [round(a + k * c, 3) for k in range(n)]
 
 
-def task_text(scene) -> str:
+def task_text(scene: Scene) -> str:
     """The designer's task text: the stones' top centres in the agent frame, in order."""
     tops = [c for k, c in sorted(scene.targets.items(), key=lambda kv: int(kv[0][5:]))
             if k.startswith("stone") and k != "stone0"]

@@ -16,12 +16,20 @@ from typing import TYPE_CHECKING, Any
 from freemotion.tasks import hsi, stepping
 from freemotion.tasks.cases import TASKS, Case, TaskError, select
 from freemotion.tasks.metrics import contact_metrics, stepping_metrics
-from freemotion.tasks.runner import (RunSettings, evaluated_clip, read_row, resolve_llm,
-                                     run_case, run_cases, CaseProgress)
+from freemotion.tasks.runner import (
+    CaseProgress,
+    RunSettings,
+    evaluated_clip,
+    read_row,
+    resolve_llm,
+    run_case,
+    run_cases,
+)
 from freemotion.tasks.synthesis import style_cases, synthesis_cases
 from freemotion.tasks.tables import TABLES
 
 if TYPE_CHECKING:  # pragma: no cover
+    from freemotion.motion.clip import Clip
     from freemotion.pipeline.report import RunReport
 
 TABLE_JSON = "table.json"
@@ -42,7 +50,7 @@ def _check_folder(folder: Path, settings: dict) -> None:
     path.write_text(json.dumps(settings, indent=2))
 
 
-def _kinematic(folder: Path):
+def _kinematic(folder: Path) -> Clip:
     from freemotion.motion.clip import Clip
 
     return Clip.load(folder / "motion_kinematic.npz")

@@ -9,6 +9,7 @@ metrics of the kinematic and the tracked clip.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -19,9 +20,9 @@ from freemotion.tasks.synthesis import HUMANACT12, OLYMPIC_SPORTS, STYLE_ACTIONS
 
 #: The paper's user-study preference for FreeMotion (%), per case label.
 PAPER_HUMANACT12 = dict(zip((a.replace("_", " ") for a in HUMANACT12),
-                            (36, 68, 38, 56, 40, 42, 26, 48, 40, 38, 60, 66)))
+                            (36, 68, 38, 56, 40, 42, 26, 48, 40, 38, 60, 66), strict=True))
 PAPER_OLYMPIC = dict(zip(OLYMPIC_SPORTS, (82, 82, 84, 90, 84, 84, 80, 88, 94, 82, 66, 90, 94, 88,
-                                          68, 86, 86, 80, 94, 40, 48, 68)))
+                                          68, 86, 86, 80, 94, 40, 48, 68), strict=True))
 PAPER_STYLE = {"happy": 52.00, "proud": 58.00, "angry": 51.33, "childlike": 42.00,
                "depressed": 68.00, "drunk": 79.33, "old": 54.67, "heavy": 64.00}
 #: The paper's HSI row for FreeMotion (success %, contact error m).
@@ -146,7 +147,8 @@ def style_table(rows: list[dict], info: dict) -> tuple[dict, str]:
                 p = r.get("plausibility", {})
                 clip = p.get("tracked") or p.get("kinematic") or {}
                 ok = r.get("tracking", {}).get("success")
-                cells.append(f"{'tracked' if ok else 'kinematic' if ok is None else 'track failed'}, "
+                status = "tracked" if ok else "kinematic" if ok is None else "track failed"
+                cells.append(f"{status}, "
                              f"skate {_f(clip.get('skating_mm'))}")
         md.append(f"| {s} | " + " | ".join(cells) + f" | {_f(PAPER_STYLE[s], 2)} |")
     md += ["", "## Cases", ""] + _CASE_HEAD
@@ -212,7 +214,8 @@ def hsi_table(rows: list[dict], info: dict) -> tuple[dict, str]:
                   + " | " + " | ".join(_f(summary[k]["kinematic"]["contact_error_m"], 3)
                                        for k in keys) + " |")
     o = summary["overall"]
-    md += ["", f"Overall: success rate {_f(100 * o['success_rate'] if o['success_rate'] is not None else None)} %, "
+    rate = 100 * o["success_rate"] if o["success_rate"] is not None else None
+    md += ["", f"Overall: success rate {_f(rate)} %, "
            f"contact error {_f(o['contact_error_m'], 3)} m over {o['trials']} trials.", "",
            "## Trials", "", "| trial | object | start (m) | status | contact error (m) | success "
            "| kinematic error (m) |", "| --- | --- | --- | --- | --- | --- | --- |"]
@@ -238,7 +241,7 @@ def stepping_table(rows: list[dict], info: dict) -> tuple[dict, str]:
     data = {"task": "stepping-stones", **info, "settings": settings, "counts": _counts(rows),
             "rows": rows}
 
-    def pair(p) -> str:
+    def pair(p: Sequence[float | None]) -> str:
         return ", ".join("—" if v is None else f"{v:.2f}" for v in p)
 
     md = _header("Stepping stones", info, rows)

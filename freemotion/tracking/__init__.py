@@ -9,9 +9,15 @@
 * :mod:`freemotion.tracking.learned`: the ControlVAE-style learned tracker (needs PyTorch).
 """
 
-from freemotion.tracking.base import Progress, TrackerError, TrackResult, Tracker
-from freemotion.tracking.registry import (TRACKERS, TrackerSpec, make_tracker, register_tracker,
-                                          resolve_tracker, tracker_names)
+from freemotion.tracking.base import Progress, Tracker, TrackerError, TrackResult
+from freemotion.tracking.registry import (
+                                          TRACKERS,
+                                          TrackerSpec,
+                                          make_tracker,
+                                          register_tracker,
+                                          resolve_tracker,
+                                          tracker_names,
+)
 
 __all__ = ["Progress", "TRACKERS", "TrackResult", "Tracker", "TrackerError", "TrackerSpec",
            "make_tracker", "register_tracker", "resolve_tracker", "tracker_names"]

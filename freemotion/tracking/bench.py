@@ -16,17 +16,18 @@ from __future__ import annotations
 
 import os
 import time
+from collections.abc import Callable
 from dataclasses import asdict
-from typing import Callable
+from typing import Any
 
 import mujoco
 import numpy as np
 
 from freemotion.motion.clip import Clip
-from freemotion.tracking.reference import Reference
-from freemotion.physics.scene import Scene
-from freemotion.tracking.synthetic import SYNTHETIC_CLIPS
 from freemotion.paths import cmu_dir
+from freemotion.physics.scene import Scene
+from freemotion.tracking.reference import Reference
+from freemotion.tracking.synthetic import SYNTHETIC_CLIPS
 
 CMU_DIR = cmu_dir()
 #: CMU clips the tracking benchmark uses by default: walk, run, jump (any other file of CMU_DIR
@@ -39,7 +40,7 @@ def bench_sim(seconds: float = 5.0) -> dict:
     scenes = {"flat": Scene.flat(), "terrain": Scene("terrain", {"kind": "rough"}, seed=0)}
     motions = {"standing": SYNTHETIC_CLIPS["standing"](seconds),
                "stepping": SYNTHETIC_CLIPS["stepping_in_place"](max(1, int(seconds // 2.4)))}
-    cases = []
+    cases: list[dict[str, Any]] = []
     for sname, scene in scenes.items():
         for mname, clip in motions.items():
             ref = Reference(clip, scene)
@@ -60,7 +61,7 @@ def bench_sim(seconds: float = 5.0) -> dict:
                           "steps_per_s": ref.n_windows * ref.n_sub / wall,
                           "final_pelvis_z": float(d.qpos[sim.layout.root_qpos + 2])})
     return {"benchmark": "sim", "timestep_s": float(ref.dt), "threads": 1,
-            "realtime_factor": min(c["realtime_factor"] for c in cases), "cases": cases}
+            "realtime_factor": min(float(c["realtime_factor"]) for c in cases), "cases": cases}
 
 
 def load_cmu(name: str, max_seconds: float | None = None) -> Clip | None:
@@ -92,11 +93,11 @@ def reference_clips(names: list[str] | None = None,
             out[f"synthetic:{n}"] = clip
         else:
             n = n.removeprefix("cmu:")
-            clip = load_cmu(n, max_seconds)
-            if clip is None:
+            cmu = load_cmu(n, max_seconds)
+            if cmu is None:
                 skipped.append(f"{n} (no {n}.bvh in {CMU_DIR.resolve()})")
             else:
-                out[f"cmu:{n}"] = clip
+                out[f"cmu:{n}"] = cmu
     return out, skipped
 
 
@@ -124,7 +125,7 @@ def posture_summary(rows: list[dict]) -> dict:
 
 def bench_tracking(tracker_name: str = "sampling", clips: list[str] | None = None,
                    max_seconds: float | None = None, progress: Callable[[str], None] | None = None,
-                   **tracker_options) -> dict:
+                   **tracker_options: Any) -> dict:
     """Track every clip in a flat scene; per-clip and overall success (tracked to the end and
     within the posture bounds), MPJPE, posture errors, speed."""
     from freemotion.tracking.metrics import measure_tracking

@@ -5,12 +5,18 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import Optional
 
 import typer
 from rich.console import Console
-from rich.progress import (BarColumn, MofNCompleteColumn, Progress, TaskID, TextColumn,
-                           TimeElapsedColumn, TimeRemainingColumn)
+from rich.progress import (
+    BarColumn,
+    MofNCompleteColumn,
+    Progress,
+    TaskID,
+    TextColumn,
+    TimeElapsedColumn,
+    TimeRemainingColumn,
+)
 
 err = Console(stderr=True)
 _COLUMNS = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
@@ -40,19 +46,19 @@ def register(app: typer.Typer, *, bench_app: typer.Typer, eval_app: typer.Typer)
                                              "(standing, weight_shift, stepping_in_place, squat)."),
         tracker: str = typer.Option("auto", help="Tracker: auto (sampling), sampling, pd, "
                                                  "controlvae."),
-        scene: Optional[str] = typer.Option(None, help="Scene file (JSON/YAML) or a type name."),
+        scene: str | None = typer.Option(None, help="Scene file (JSON/YAML) or a type name."),
         out: Path = typer.Option(Path("track_out"), help="Output folder."),
-        samples: Optional[int] = typer.Option(None, help="Sampling tracker: samples per CEM "
+        samples: int | None = typer.Option(None, help="Sampling tracker: samples per CEM "
                                                          "iteration (twice that in hard windows)."),
-        horizon: Optional[float] = typer.Option(None, help="Sampling tracker: horizon (s)."),
-        noise: Optional[float] = typer.Option(None, help="Sampling tracker: knot noise (rad)."),
-        iterations: Optional[int] = typer.Option(None, help="Sampling tracker: CEM iterations."),
-        seed: Optional[int] = typer.Option(None, help="Sampling tracker: random seed."),
+        horizon: float | None = typer.Option(None, help="Sampling tracker: horizon (s)."),
+        noise: float | None = typer.Option(None, help="Sampling tracker: knot noise (rad)."),
+        iterations: int | None = typer.Option(None, help="Sampling tracker: CEM iterations."),
+        seed: int | None = typer.Option(None, help="Sampling tracker: random seed."),
         video: bool = typer.Option(True, "--video/--no-video",
                                    help="Write tracking.mp4 (reference left, simulation right)."),
         video_size: int = typer.Option(384, min=16, max=2048,
                                        help="Video: pixels per side of each half."),
-        policy: Optional[Path] = typer.Option(None, help="controlvae tracker: checkpoint "
+        policy: Path | None = typer.Option(None, help="controlvae tracker: checkpoint "
                                                          "(default: the shipped one)."),
         as_json: bool = typer.Option(False, "--json", help="Print the metrics as JSON."),
     ) -> None:
@@ -94,9 +100,9 @@ def register(app: typer.Typer, *, bench_app: typer.Typer, eval_app: typer.Typer)
     @bench_app.command("tracking")
     def bench_tracking_cmd(
         tracker: str = typer.Option("sampling"),
-        clips: Optional[str] = typer.Option(None, help="Comma-separated clip names (CMU names "
+        clips: str | None = typer.Option(None, help="Comma-separated clip names (CMU names "
                                                        "like 02_02, synthetic names)."),
-        max_seconds: Optional[float] = typer.Option(None, help="Cut every clip to this length."),
+        max_seconds: float | None = typer.Option(None, help="Cut every clip to this length."),
         options: str = typer.Option("{}", help="Tracker options as a JSON object, e.g. "
                                                '\'{"samples": 32, "iterations": 2}\'.'),
         as_json: bool = typer.Option(False, "--json"),

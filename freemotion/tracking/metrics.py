@@ -33,6 +33,8 @@ skating_ratio, jitter) of the tracked clip are added by :func:`clip_metrics`.
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass
+from functools import lru_cache
+from typing import TYPE_CHECKING
 
 import numpy as np
 from scipy.spatial.transform import Rotation
@@ -40,6 +42,9 @@ from scipy.spatial.transform import Rotation
 from freemotion.body.frames import quat_wxyz_to_xyzw
 from freemotion.body.skeleton import SKELETON
 from freemotion.motion.clip import Clip
+
+if TYPE_CHECKING:
+    from freemotion.body.kinematics import KinematicModel
 
 #: Mean body-position error (m) above which a frame counts as a tracking failure (PHC).
 FAIL_DISTANCE = 0.5
@@ -158,16 +163,12 @@ def contact_agreement(ref_planted: np.ndarray, sim_planted: np.ndarray) -> float
 
 
 # --- clips ------------------------------------------------------------------------------------
-_KM = None
+@lru_cache(maxsize=1)
+def _kinematics() -> KinematicModel:
+    """One kinematic model per process (building it compiles the MJCF)."""
+    from freemotion.body.kinematics import KinematicModel
 
-
-def _kinematics():
-    global _KM
-    if _KM is None:
-        from freemotion.body.kinematics import KinematicModel
-
-        _KM = KinematicModel()
-    return _KM
+    return KinematicModel()
 
 
 def body_rotation(clip: Clip, body: str, frames: int | None = None) -> Rotation:
@@ -223,7 +224,7 @@ def measure_tracking(reference: Clip, tracked: Clip,
             posture_failed = k
             why = f"{label} {values[k]:.3g}{unit} > {bound:g}{unit} at frame {k}"
     tracked_to_end = failed_frame is None
-    if not tracked_to_end:
+    if failed_frame is not None:
         why = (f"mean body error {err[failed_frame]:.2f} m > {FAIL_DISTANCE} m at frame "
                f"{failed_frame}" if failed_frame < n else
                f"tracked clip ends at frame {n} of {reference.num_frames}")

@@ -126,7 +126,8 @@ def run_tracking(ref: Reference, policy: Policy, *, stop_on_failure: bool = True
     :class:`~freemotion.tracking.base.TrackResult`. ``progress`` is told after each window.
 
     With ``rewind`` (SAMCON-style backtracking), a window it answers with an earlier window ``b``
-    is undone: the integration state (physics, controls, solver warm start) saved at the start of window ``b`` is restored and tracking
+    is undone: the integration state (physics, controls, solver warm start) saved at the start
+    of window ``b`` is restored and tracking
     goes on from there (what was recorded after it is overwritten); ``info["rewinds"]`` counts
     them."""
     sim = ref.sim

@@ -9,9 +9,10 @@ scene and the tracker, tracks, and writes ``motion.npz``, ``motion.bvh``, ``trac
 from __future__ import annotations
 
 import json
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Callable, Optional
+from typing import TYPE_CHECKING, Any
 
 from freemotion.tracking.base import Tracker
 
@@ -21,7 +22,7 @@ if TYPE_CHECKING:
 
 #: ``progress(stage, done, total)``: a stage of the run (a line for the user), what is done of
 #: it and out of how much (None while unknown).
-StageProgress = Callable[[str, int, Optional[int]], None]
+StageProgress = Callable[[str, int, int | None], None]
 
 
 @dataclass(frozen=True)
@@ -150,7 +151,7 @@ def track_to_folder(clip: str | Path, out: str | Path, *, scene: str | None = No
 def _write_video(ref: Clip, tracked: Clip, path: Path, scene: Scene, size: int,
                  report: StageProgress) -> Path:
     """The side-by-side video (reference left), ``size`` pixels per side of each half."""
-    from freemotion.physics.video import export_side_by_side
+    from freemotion.motion.side_by_side import export_side_by_side
 
     stage, total = f"rendering {path.name}", ref.num_frames
     done = 0

@@ -48,7 +48,6 @@ from freemotion.tracking.base import Progress, TrackerError, TrackResult
 from freemotion.tracking.feedforward import feedforward_at_steps, flight_steps, long_phases
 from freemotion.tracking.reference import Reference, run_tracking
 
-
 #: Knot-noise scale per joint (times ``SamplingConfig.noise``): the legs and the lower trunk carry
 #: balance; arms matter less; wrists, fingers, toes and the head hardly at all.
 NOISE_SCALE: dict[str, float] = {

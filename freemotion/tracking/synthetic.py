@@ -13,8 +13,8 @@ Angles follow the skeleton's MuJoCo-frame hinges: hip ``y`` < 0 swings the thigh
 from __future__ import annotations
 
 import math
-from pathlib import Path
 from collections.abc import Callable
+from pathlib import Path
 
 import numpy as np
 

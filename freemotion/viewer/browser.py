@@ -129,7 +129,8 @@ class Browser:
     def _note_event(self, msg: dict) -> None:
         method, p = msg.get("method"), msg.get("params", {})
         if method == "Runtime.consoleAPICalled":
-            text = " ".join(str(a.get("value", a.get("description", ""))) for a in p.get("args", []))
+            text = " ".join(str(a.get("value", a.get("description", "")))
+                            for a in p.get("args", []))
             self.console.append(ConsoleEntry(p.get("type", "log"), text))
         elif method == "Runtime.exceptionThrown":
             d = p.get("exceptionDetails", {})
@@ -178,7 +179,8 @@ class Browser:
     def open(self, url: str) -> Page:
         """A new tab showing ``url``, loaded (the ``load`` event has fired)."""
         target = self.call("Target.createTarget", {"url": "about:blank"})["targetId"]
-        session = self.call("Target.attachToTarget", {"targetId": target, "flatten": True})["sessionId"]
+        session = self.call("Target.attachToTarget",
+                            {"targetId": target, "flatten": True})["sessionId"]
         page = Page(self, session)
         for domain in ("Page", "Runtime", "Log"):
             self.call(f"{domain}.enable", session=session)

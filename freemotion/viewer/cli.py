@@ -25,7 +25,8 @@ def register(app: typer.Typer, *, bench_app: typer.Typer, eval_app: typer.Typer)
                                                    "image}."),
         title: str = typer.Option("", help="Page title (default: the clip's file name)."),
         screenshot: Path | None = typer.Option(None, "--screenshot",
-                                               help="Also save a PNG of the page (needs Chromium)."),
+                                               help="Also save a PNG of the page "
+                                                    "(needs Chromium)."),
         as_json: bool = typer.Option(False, "--json", help="Print one JSON object."),
     ) -> None:
         """Write a self-contained HTML viewer (works offline) for a clip."""

@@ -1,8 +1,8 @@
 """`write_viewer`: one self-contained HTML page (no network, no CDN) that plays clips in 3D.
 
 The page is two source files of this package (``assets/viewer.html`` with its style sheet, and
-``assets/viewer.js``: FreeMotion's own small WebGL renderer with a Canvas-2D fallback) with the data of
-:func:`freemotion.viewer.scene_data.viewer_data` inlined as JSON.
+``assets/viewer.js``: FreeMotion's own small WebGL renderer with a Canvas-2D fallback) with the
+data of :func:`freemotion.viewer.scene_data.viewer_data` inlined as JSON.
 """
 
 from __future__ import annotations

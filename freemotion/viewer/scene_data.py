@@ -1,9 +1,9 @@
 """The viewer's data, read from a compiled MuJoCo model: the humanoid's geoms per body, the
 scene's static world geoms, and per clip the world pose of each of the humanoid's 24 bodies.
 
-This path is generic on purpose: whatever a scene puts into :class:`~freemotion.body.mjcf.ModelParts`
-(planes, boxes, height fields …) is compiled by MuJoCo and read back from ``MjModel``, so the viewer
-never needs to know how a scene was built.
+This path is generic on purpose: whatever a scene puts into
+:class:`~freemotion.body.mjcf.ModelParts` (planes, boxes, height fields …) is compiled by MuJoCo
+and read back from ``MjModel``, so the viewer never needs to know how a scene was built.
 
 Frames. Everything leaves this module in the agent frame (+Y up, +Z the humanoid's initial forward,
 +X its initial left), converted by :mod:`freemotion.body.frames`. A geom keeps MuJoCo's canonical
@@ -238,7 +238,8 @@ def viewer_data(clips: dict[str, Clip], parts: ModelParts | None = None,
             raise ViewerError(f"clip {name!r} is a {type(clip).__name__}, expected a Clip")
     model = compile_model(parts)
     scenery = world_geoms(model)
-    if not scenery:  # no scene at all; a scene without a floor (a pit of stepping stones) keeps none
+    # no scene at all; a scene without a floor (a pit of stepping stones) keeps none
+    if not scenery:
         scenery.append(default_ground())
     keyframes = sorted(keyframes or [], key=lambda k: k.time_s)
     for k in keyframes:

@@ -16,9 +16,10 @@ from tests.agents.conftest import SIZE
 
 PLANNER = BuiltinPlanner()
 COORDS = "(coordinates omitted)"
+GREEDY = GenerationParams(temperature=0)
 
 
-def _designer_sequence(instruction: str, params=GenerationParams(temperature=0)) -> list:
+def _designer_sequence(instruction: str, params=GREEDY) -> list:
     designer = KeyframeDesigner(load_prompt("designer_v1"), instruction, max_keyframes=16)
     messages = [Message("user", designer.first_prompt(COORDS))]
     answers = []

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from freemotion.body import SKELETON, Pose
+from freemotion.body import SKELETON
 from freemotion.body.frames import agent_to_mj, mj_to_agent
 from freemotion.commands import (
     CameraRotation,

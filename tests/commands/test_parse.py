@@ -88,9 +88,9 @@ def test_paper_correspondence_table():
 def test_format_parse_round_trip(part):
     for c in part_commands(part):
         cmd = {
-            "joint_movement": lambda: JointMovement(c.choices[0], (0.1, -0.2, 0.05)),
-            "end_effector_movement": lambda: EndEffectorMovement(c.choices[0], (0, 0.1, 0.1)),
-            "joint_roll": lambda: JointRoll(c.choices[-1], -22.5),
+            "joint_movement": lambda c=c: JointMovement(c.choices[0], (0.1, -0.2, 0.05)),
+            "end_effector_movement": lambda c=c: EndEffectorMovement(c.choices[0], (0, 0.1, 0.1)),
+            "joint_roll": lambda c=c: JointRoll(c.choices[-1], -22.5),
             "camera_rotation": lambda: CameraRotation(30),
             "pelvis_with_support": lambda: PelvisWithSupport((0, 5, 0), (0, -0.1, 0),
                                                              ("left_toes", "right_toes")),

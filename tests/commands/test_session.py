@@ -6,8 +6,12 @@ import pytest
 
 from freemotion.body import Pose
 from freemotion.commands.errors import CommandError
-from freemotion.commands.session import (PartCommandText, read_command_lines, read_commands,
-                                         run_pose_session)
+from freemotion.commands.session import (
+    PartCommandText,
+    read_command_lines,
+    read_commands,
+    run_pose_session,
+)
 
 
 def test_lines_skip_blanks_and_comments():
@@ -48,7 +52,8 @@ def test_file_commands_come_before_the_extra_lines(tmp_path):
 
 def test_a_session_reports_each_step_and_skips_a_bad_command(tmp_path):
     items = [PartCommandText("pelvis", "command3, rotate_degree 90"),
-             PartCommandText("left_leg", "command1, selected joint right_knee, movement [0, 0.1, 0]")]
+             PartCommandText("left_leg",
+                             "command1, selected joint right_knee, movement [0, 0.1, 0]")]
     lines: list[str] = []
     session = run_pose_session(items, tmp_path / "s", Pose.standing(), size=48, log=lines.append)
     assert session.failures == 1 and [s.ok for s in session.steps] == [True, False]

@@ -55,7 +55,8 @@ def test_round_trip_text_and_images(llm_server, png):
 
 def test_consecutive_turns_of_one_role_are_merged(png):
     system, turns = to_anthropic_request(
-        [Message("user", "a"), Message("user", "b", images=(png(),)), Message("assistant", "c"), Message("user", "")]
+        [Message("user", "a"), Message("user", "b", images=(png(),)), Message("assistant", "c"),
+         Message("user", "")]
     )
     assert system is None
     assert [t["role"] for t in turns] == ["user", "assistant"]
@@ -115,4 +116,5 @@ def test_environment_key_and_base_url(llm_server, monkeypatch):
     monkeypatch.setenv("ANTHROPIC_API_KEY", "sk-ant-from-env-000")
     model = create_model(SPEC, config=LLMConfig(spec=SPEC, cache=False))
     assert model.complete([Message("user", "hi")], PARAMS).text == "ok"
-    assert llm_server.requests[0].api_key == "sk-ant-from-env-000"  # x-api-key or Bearer, by SDK version
+    # x-api-key or Bearer, by SDK version
+    assert llm_server.requests[0].api_key == "sk-ant-from-env-000"

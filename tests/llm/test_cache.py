@@ -42,10 +42,12 @@ def test_hit_makes_no_http_request(llm_server, tmp_path, png):
     llm_server.script(["fresh", "must not be asked"])
     messages = [Message("user", "describe", images=(png(),))]
     first = model.complete(messages, PARAMS)
-    second = create_model("openai:m", config=config).complete(messages, PARAMS)  # a new process, same dir
+    # a new process, same dir
+    second = create_model("openai:m", config=config).complete(messages, PARAMS)
     assert len(llm_server.requests) == 1
     assert (first.text, first.cached) == ("fresh", False)
-    assert (second.text, second.cached, second.latency_s, second.attempts) == ("fresh", True, 0.0, 0)
+    assert (second.text, second.cached, second.latency_s, second.attempts) == (
+        "fresh", True, 0.0, 0)
     assert second.model == first.model and second.output_tokens == first.output_tokens
 
 
@@ -57,7 +59,8 @@ def test_layout_and_key(tmp_path):
     path = tmp_path / key[:2] / f"{key}.json"
     assert path.is_file()
     entry = json.loads(path.read_text())
-    assert entry["fingerprint"] == key and entry["text"] == "answer 1" and entry["model_spec"] == "count:model"
+    assert (entry["fingerprint"] == key and entry["text"] == "answer 1"
+            and entry["model_spec"] == "count:model")
     assert [p.name for p in path.parent.iterdir()] == [path.name]  # no temporary file left behind
 
 

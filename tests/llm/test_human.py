@@ -41,7 +41,8 @@ def reply_when_asked(directory: Path, number: int, text: str) -> threading.Threa
 
 def test_reply_file(tmp_path, png):
     console, out = quiet_console()
-    model = HumanModel(tmp_path, reply_mode="file", poll_interval_s=0.01, timeout_s=10, console=console)
+    model = HumanModel(tmp_path, reply_mode="file", poll_interval_s=0.01, timeout_s=10,
+                       console=console)
     image_1, image_2 = png((1, 2, 3), (5, 4)), png((9, 9, 9), (3, 3))
     messages = [
         Message("system", "You are the designer. Use [brackets] freely."),
@@ -65,7 +66,8 @@ def test_reply_file(tmp_path, png):
 
 def test_numbering_and_only_new_turns_printed(tmp_path):
     console, out = quiet_console()
-    model = HumanModel(tmp_path, reply_mode="file", poll_interval_s=0.01, timeout_s=10, console=console)
+    model = HumanModel(tmp_path, reply_mode="file", poll_interval_s=0.01, timeout_s=10,
+                       console=console)
     first = [Message("system", "SYSTEM PROMPT"), Message("user", "one")]
     reply_when_asked(tmp_path, 1, "A1")
     model.complete(first, P)
@@ -75,7 +77,8 @@ def test_numbering_and_only_new_turns_printed(tmp_path):
     assert out.getvalue().count("SYSTEM PROMPT") == 1
 
     # A new session in the same folder continues the numbering: old replies are never reused.
-    again = HumanModel(tmp_path, reply_mode="file", poll_interval_s=0.01, timeout_s=10, console=console)
+    again = HumanModel(tmp_path, reply_mode="file", poll_interval_s=0.01, timeout_s=10,
+                       console=console)
     reply_when_asked(tmp_path, 3, "A3")
     assert again.complete(first, P).text == "A3"
 
@@ -97,7 +100,8 @@ def test_auto_mode_without_a_tty_uses_files(tmp_path):
 
 
 def test_reply_file_timeout(tmp_path):
-    model = HumanModel(tmp_path, reply_mode="file", poll_interval_s=0.01, timeout_s=0.05, console=quiet_console()[0])
+    model = HumanModel(tmp_path, reply_mode="file", poll_interval_s=0.01, timeout_s=0.05,
+                       console=quiet_console()[0])
     with pytest.raises(LLMResponseError, match="reply_0001.txt"):
         model.complete([Message("user", "anyone?")], P)
 

@@ -24,7 +24,9 @@ PARAMS = GenerationParams(temperature=0.0, seed=7, max_tokens=321)
 
 def test_round_trip_text_and_images(llm_server, png):
     red, blue = png((255, 0, 0), (16, 12)), png((0, 0, 255), (8, 8))
-    llm_server.script([Reply("three keyframes", model="gpt-test-2024", input_tokens=111, output_tokens=22)])
+    llm_server.script(
+        [Reply("three keyframes", model="gpt-test-2024", input_tokens=111, output_tokens=22)]
+    )
     model = create_model("openai:gpt-test", config=llm_server.llm_config("openai:gpt-test"))
     answer = model.complete(
         [
@@ -124,7 +126,8 @@ def test_slow_answer_within_timeout_is_fine(llm_server):
 
 def test_unreachable_port_names_the_url(free_port):
     url = f"http://127.0.0.1:{free_port}/v1"
-    config = LLMConfig(spec="openai:m", base_url=url, max_retries=1, retry_max_delay_s=0.01, cache=False)
+    config = LLMConfig(spec="openai:m", base_url=url, max_retries=1, retry_max_delay_s=0.01,
+                       cache=False)
     model = create_model("openai:m", config=config)
     with pytest.raises(LLMUnreachable) as info:
         model.complete([Message("user", "hi")], PARAMS)
@@ -192,7 +195,9 @@ def test_local_server_without_key_gets_a_dummy_key(llm_server):
 def test_environment_key_and_base_url(llm_server, monkeypatch):
     monkeypatch.setenv("OPENAI_BASE_URL", llm_server.openai_base_url)
     monkeypatch.setenv("OPENAI_API_KEY", "sk-from-env-0000")
-    model = create_model("openai:m", config=LLMConfig(spec="openai:m", cache=False, retry_max_delay_s=0.01))
+    model = create_model(
+        "openai:m", config=LLMConfig(spec="openai:m", cache=False, retry_max_delay_s=0.01)
+    )
     assert model.complete([Message("user", "hi")], PARAMS).text == "ok"
     assert llm_server.requests[0].api_key == "sk-from-env-0000"
 

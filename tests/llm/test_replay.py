@@ -58,7 +58,8 @@ def test_replay_returns_the_recorded_text(tmp_path, png):
 def test_record_format_is_plain(tmp_path):
     write_transcript(
         tmp_path,
-        [{"kind": "response", "model_spec": SPEC, "fingerprint": fingerprint(SPEC, ASK_B, P), "text": "hop"}],
+        [{"kind": "response", "model_spec": SPEC, "fingerprint": fingerprint(SPEC, ASK_B, P),
+          "text": "hop"}],
     )
     assert ReplayModel(tmp_path).complete(ASK_B, P).text == "hop"
     assert ReplayModel(tmp_path / "transcript.jsonl").complete(ASK_B, P).text == "hop"
@@ -70,13 +71,15 @@ def test_unknown_request_is_refused_when_strict(tmp_path):
     with pytest.raises(LLMResponseError, match="not in the transcript"):
         model.complete(ASK_B, P)
     with pytest.raises(LLMResponseError, match="not in the transcript"):
-        model.complete(ASK_A, GenerationParams(temperature=0.0, seed=12))  # another seed, another request
+        # another seed, another request
+        model.complete(ASK_A, GenerationParams(temperature=0.0, seed=12))
 
 
 def test_non_strict_falls_back_to_order_of_appearance(tmp_path):
     write_transcript(
         tmp_path,
-        [response_record(SPEC, ASK_A, P, answer("first")), response_record(SPEC, ASK_B, P, answer("second"))],
+        [response_record(SPEC, ASK_A, P, answer("first")),
+         response_record(SPEC, ASK_B, P, answer("second"))],
     )
     model = ReplayModel(tmp_path, strict=False)
     drifted = [Message("system", "designer v2"), Message("user", "walk")]
@@ -89,7 +92,8 @@ def test_non_strict_falls_back_to_order_of_appearance(tmp_path):
 def test_repeated_requests_replay_in_order_then_repeat(tmp_path):
     write_transcript(
         tmp_path,
-        [response_record(SPEC, ASK_A, P, answer("take 1")), response_record(SPEC, ASK_A, P, answer("take 2"))],
+        [response_record(SPEC, ASK_A, P, answer("take 1")),
+         response_record(SPEC, ASK_A, P, answer("take 2"))],
     )
     model = ReplayModel(tmp_path)
     assert [model.complete(ASK_A, P).text for _ in range(3)] == ["take 1", "take 2", "take 2"]

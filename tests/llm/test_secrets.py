@@ -26,7 +26,9 @@ ASK = [Message("user", "hi")]
 
 def echo_key(status: int):
     """A script item that answers HTTP *status* with the received key in the error message."""
-    return lambda request: Fault("status", status=status, message=f"Incorrect API key provided: {request.api_key}")
+    return lambda request: Fault(
+        "status", status=status, message=f"Incorrect API key provided: {request.api_key}"
+    )
 
 
 def assert_clean(exc: BaseException, secret: str = FAKE_API_KEY) -> None:
@@ -53,7 +55,8 @@ def test_key_from_the_config_file_is_masked_even_without_sk_shape(llm_server, cl
     secret = "plainFileSecret987654"
     path = clean_env / ".config" / "freemotion" / "config.toml"
     path.parent.mkdir(parents=True)
-    path.write_text(f'llm = "openai:m"\n[openai]\nbase_url = "{llm_server.openai_base_url}"\napi_key = "{secret}"\n')
+    path.write_text(f'llm = "openai:m"\n[openai]\nbase_url = "{llm_server.openai_base_url}"\n'
+                    f'api_key = "{secret}"\n')
     config, _ = resolve_config(None, cli_no_cache=True)
     llm_server.script(echo_key(401))
     model = create_model(config=replace(config, retry_max_delay_s=0.01))
@@ -86,7 +89,10 @@ def test_transport_failures_never_show_the_key(llm_server, fault, free_port):
 def test_cache_files_hold_no_key(llm_server, monkeypatch, tmp_path):
     monkeypatch.setenv("OPENAI_API_KEY", FAKE_API_KEY)
     llm_server.script(["the answer"])
-    model = create_model("openai:m", config=llm_server.llm_config("openai:m", cache=True, cache_dir=tmp_path / "c"))
+    model = create_model(
+        "openai:m",
+        config=llm_server.llm_config("openai:m", cache=True, cache_dir=tmp_path / "c"),
+    )
     model.complete(ASK, P)
     files = [p for p in Path(tmp_path / "c").rglob("*") if p.is_file()]
     assert files

@@ -35,13 +35,16 @@ def test_fingerprint_is_stable_and_sensitive(png):
     params = GenerationParams(temperature=0, seed=1, max_tokens=10)
     key = fingerprint("openai:gpt-4o", base, params)
     assert len(key) == 64 and int(key, 16) >= 0
-    assert key == fingerprint("openai:gpt-4o", list(base), GenerationParams(temperature=0.0, seed=1, max_tokens=10))
+    assert key == fingerprint("openai:gpt-4o", list(base),
+                              GenerationParams(temperature=0.0, seed=1, max_tokens=10))
     variants = [
         fingerprint("anthropic:gpt-4o", base, params),
-        fingerprint("openai:gpt-4o", [base[0], Message("user", "u", images=(png((2, 2, 2)),))], params),
+        fingerprint("openai:gpt-4o", [base[0], Message("user", "u", images=(png((2, 2, 2)),))],
+                    params),
         fingerprint("openai:gpt-4o", [Message("user", "s"), base[1]], params),
         fingerprint("openai:gpt-4o", base, GenerationParams(temperature=0, seed=2, max_tokens=10)),
-        fingerprint("openai:gpt-4o", base, GenerationParams(temperature=0.5, seed=1, max_tokens=10)),
+        fingerprint("openai:gpt-4o", base,
+                    GenerationParams(temperature=0.5, seed=1, max_tokens=10)),
         fingerprint("openai:gpt-4o", base, GenerationParams(temperature=0, seed=1, max_tokens=11)),
         fingerprint("openai:gpt-4o", base[1:], params),
     ]
@@ -50,8 +53,10 @@ def test_fingerprint_is_stable_and_sensitive(png):
 
 def test_fingerprint_is_pinned():
     # The transcript format depends on it: changing the hashed layout must bump FINGERPRINT_VERSION.
-    key = fingerprint("openai:gpt-4o", [Message("user", "walk")], GenerationParams(temperature=0, seed=0, max_tokens=100))
-    assert key == fingerprint("openai:gpt-4o", [Message("user", "walk")], GenerationParams(0.0, 0, 100))
+    key = fingerprint("openai:gpt-4o", [Message("user", "walk")],
+                      GenerationParams(temperature=0, seed=0, max_tokens=100))
+    assert key == fingerprint("openai:gpt-4o", [Message("user", "walk")],
+                              GenerationParams(0.0, 0, 100))
     assert key == PINNED
 
 

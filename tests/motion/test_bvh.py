@@ -1,7 +1,6 @@
 import subprocess
 import sys
 import textwrap
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -37,7 +36,7 @@ Frame Time: 0.05
 
 
 def _line_of(text, needle):
-    return next(i for i, l in enumerate(text.splitlines(), 1) if needle in l)
+    return next(i for i, line in enumerate(text.splitlines(), 1) if needle in line)
 
 
 def test_parse_mixed_line_endings_and_channel_order():
@@ -55,13 +54,17 @@ def test_parse_mixed_line_endings_and_channel_order():
 
 @pytest.mark.parametrize("mutate,needle,msg", [
     (lambda t: t.rsplit("\n", 2)[0] + "\n", "Frame Time", "truncated"),
-    (lambda t: t.replace("1 1 0 0 0 0 0 90 0", "1 1 0 0 0 0 0 90"), "1 1 0 0 0 0 0 90", "9 numbers"),
+    (lambda t: t.replace("1 1 0 0 0 0 0 90 0", "1 1 0 0 0 0 0 90"), "1 1 0 0 0 0 0 90",
+     "9 numbers"),
     (lambda t: t.replace("0 1 0 0 0 0 90 0 0", "0 1 0 0 abc 0 90 0 0"), "abc", "not a number"),
-    (lambda t: t.replace("Zrotation Xrotation", "Zrotation Wrotation"), "Wrotation", "unknown channel"),
-    (lambda t: t.replace("CHANNELS 3 Zrotation", "CHANNELS 4 Zrotation"), "CHANNELS 4", "4 channels"),
+    (lambda t: t.replace("Zrotation Xrotation", "Zrotation Wrotation"), "Wrotation",
+     "unknown channel"),
+    (lambda t: t.replace("CHANNELS 3 Zrotation", "CHANNELS 4 Zrotation"), "CHANNELS 4",
+     "4 channels"),
     (lambda t: t.replace("\t}\n}\nMOTION", "\t}\nMOTION"), "MOTION", "unbalanced"),
     (lambda t: t.replace("}\nMOTION", "}\n}\nMOTION"), "MOTION", "unbalanced"),
-    (lambda t: t.replace("OFFSET 0 1 0\n\t\tCHANNELS", "OFFSET 0 1\n\t\tCHANNELS"), "OFFSET 0 1\n", "3 numbers"),
+    (lambda t: t.replace("OFFSET 0 1 0\n\t\tCHANNELS", "OFFSET 0 1\n\t\tCHANNELS"), "OFFSET 0 1\n",
+     "3 numbers"),
     (lambda t: t + "0 0 0 0 0 0 0 0 0\n", None, "more motion lines"),
 ])
 def test_broken_files_raise_with_line(tmp_path, mutate, needle, msg):
@@ -171,7 +174,7 @@ def test_blender_imports_export(tmp_path):
     script.write_text(_BLENDER_SCRIPT)
     out = subprocess.run([sys.executable, str(script), str(path)], capture_output=True,
                          text=True, timeout=300)
-    line = next(l for l in out.stdout.splitlines() if l.startswith("RESULT"))
+    line = next(ln for ln in out.stdout.splitlines() if ln.startswith("RESULT"))
     _, bones, first, last = line.split()
     assert int(bones) == 24
     assert (int(first), int(last)) == (1, clip.num_frames)

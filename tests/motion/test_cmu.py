@@ -5,9 +5,8 @@ import pytest
 
 from freemotion.motion.clip import Clip
 from freemotion.motion.metrics import lowest_points
-
-from tests.support.shared import CMU_STEMS as STEMS
 from tests.support.frames import figure_pixels, read_frames
+from tests.support.shared import CMU_STEMS as STEMS
 
 pytestmark = pytest.mark.shared("cmu")
 #: files whose subject walks or runs across the room: mean horizontal pelvis speed (m/s)
@@ -87,7 +86,8 @@ def test_exports_every_format(tmp_path, cmu_clips, stem):
     assert j.shape == (clip.num_frames, 22, 3) and j.dtype == np.float32
     assert np.median(j[:, 0, 1]) > 0.5  # Y-up: pelvis height
     with np.load(export_smpl(clip, tmp_path / "c.npz2.npz")) as z:
-        assert z["poses"].shape == (clip.num_frames, 72) and z["trans"].shape == (clip.num_frames, 3)
+        assert (z["poses"].shape == (clip.num_frames, 72)
+                and z["trans"].shape == (clip.num_frames, 3))
         assert z["betas"].shape == (16,) and str(z["gender"]) == "neutral"
         assert float(z["mocap_framerate"]) == clip.fps
 

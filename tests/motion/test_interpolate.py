@@ -31,7 +31,7 @@ def test_exact_at_keyframes_and_frame_count():
     assert clip.fps == 20
     frames = clip.meta["keyframe_frames"]
     assert frames == [0, 10, 16, 32] and clip.num_frames == 33
-    for k, f in zip(keys, frames):
+    for k, f in zip(keys, frames, strict=True):
         assert np.abs(clip.angles[f] - k.angles).max() < 1e-9
         assert np.abs(clip.root_pos[f] - k.root_pos).max() < 1e-9
         # same rotation; sign may be flipped to keep the quaternion track continuous
@@ -69,7 +69,8 @@ def test_continuous_no_flips_and_steps_bounded():
         bound = _geodesic(km[k], km[k + 1]) / (b - a) + 1e-6
         slerped = [j for j in range(23) if (k, j) not in linear]
         assert np.all(step[a:b, slerped] <= bound[slerped])
-        rk = Rotation.from_quat(np.stack([keys[k].root_quat, keys[k + 1].root_quat])[:, [1, 2, 3, 0]])
+        rk = Rotation.from_quat(
+            np.stack([keys[k].root_quat, keys[k + 1].root_quat])[:, [1, 2, 3, 0]])
         assert np.all(root_step[a:b] <= (rk[0].inv() * rk[1]).magnitude() / (b - a) + 1e-6)
     # hinge angles themselves are continuous (no 2π or branch jumps)
     assert np.abs(np.diff(clip.angles, axis=0)).max() < 1.0

@@ -94,7 +94,8 @@ def test_export_clip_writes_each_format_and_names_the_allowed_ones(tmp_path):
 
     clip = _clip()
     assert export_clip(clip, "bvh", tmp_path / "a.bvh").read_text().startswith("HIERARCHY")
-    assert np.load(export_clip(clip, ExportFormat.humanml3d, tmp_path / "a.npy")).shape == (5, 22, 3)
+    assert np.load(
+        export_clip(clip, ExportFormat.humanml3d, tmp_path / "a.npy")).shape == (5, 22, 3)
     with pytest.raises(InputError, match="unknown export format 'fbx'; formats: bvh, humanml3d"):
         export_clip(clip, "fbx", tmp_path / "a.fbx")
 

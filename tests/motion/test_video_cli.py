@@ -80,7 +80,6 @@ def test_export_video_through_the_cli(tmp_path, fmt):
 @pytest.mark.shared("cmu")
 def test_cli_import_export_eval(tmp_path):
     from freemotion.cli import app
-
     from freemotion.motion.bvh import read_bvh
 
     runner = CliRunner()

@@ -1,4 +1,5 @@
-"""A real, local chat-model server for tests: OpenAI ``/v1/chat/completions`` and Anthropic ``/v1/messages``.
+"""A real, local chat-model server for tests: OpenAI ``/v1/chat/completions`` and Anthropic
+``/v1/messages``.
 
 It is a stdlib ``ThreadingHTTPServer`` on ``127.0.0.1`` with an ephemeral port, running in a
 daemon thread. It answers from a *script*, can inject faults per request, and records every
@@ -50,7 +51,7 @@ from collections import deque
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
-from typing import Any, Literal, Union
+from typing import Any, Literal
 
 import pytest
 
@@ -62,7 +63,8 @@ FAKE_API_KEY = "sk-test-SECRET123"
 
 @dataclass(frozen=True)
 class Reply:
-    """A scripted answer. Unset token counts are word counts; unset ``model`` echoes the request's."""
+    """A scripted answer. Unset token counts are word counts; unset ``model`` echoes the
+    request's."""
 
     text: str
     model: str | None = None
@@ -90,8 +92,8 @@ _EXHAUSTED = Fault(
     "status", status=400, message="the LLM test server's script is exhausted: script() more replies"
 )
 
-ScriptItem = Union[str, Reply, Fault]
-Script = Union[Sequence[ScriptItem], Callable[["RecordedRequest"], ScriptItem]]
+ScriptItem = str | Reply | Fault
+Script = Sequence[ScriptItem] | Callable[["RecordedRequest"], ScriptItem]
 
 
 @dataclass
@@ -148,7 +150,8 @@ class RecordedRequest:
             if isinstance(content, str):
                 out.append(content)
             elif isinstance(content, list):
-                out.extend(part["text"] for part in content if isinstance(part, dict) and part.get("type") == "text")
+                out.extend(part["text"] for part in content
+                           if isinstance(part, dict) and part.get("type") == "text")
         return out
 
     @property
@@ -171,8 +174,9 @@ class RecordedRequest:
                 elif part.get("type") == "image":
                     source = part["source"]
                     if source.get("type") != "base64" or source.get("media_type") != "image/png":
-                        raise AssertionError(f"image source is not base64 image/png: {source.get('type')}, "
-                                             f"{source.get('media_type')}")
+                        raise AssertionError(
+                            f"image source is not base64 image/png: {source.get('type')}, "
+                            f"{source.get('media_type')}")
                     out.append(_b64(source["data"]))
         return out
 
@@ -215,15 +219,21 @@ class _Handler(BaseHTTPRequestHandler):
         except ValueError:
             body = None
         path = self.path.split("?", 1)[0]
-        protocol = {"/v1/chat/completions": "openai", "/v1/messages": "anthropic"}.get(path, "other")
+        protocol = {"/v1/chat/completions": "openai",
+                    "/v1/messages": "anthropic"}.get(path, "other")
         headers = {name.lower(): value for name, value in self.headers.items()}
-        self.server.owner._respond(self, RecordedRequest(protocol, self.command, path, headers, body))
+        self.server.owner._respond(
+            self, RecordedRequest(protocol, self.command, path, headers, body))
 
     # -- writing ---------------------------------------------------------------------------
-    def send_json(self, status: int, payload: Any, extra_headers: dict[str, str] | None = None) -> None:
+    def send_json(
+        self, status: int, payload: Any, extra_headers: dict[str, str] | None = None
+    ) -> None:
         self.send_bytes(status, json.dumps(payload).encode("utf-8"), extra_headers)
 
-    def send_bytes(self, status: int, data: bytes, extra_headers: dict[str, str] | None = None) -> None:
+    def send_bytes(
+        self, status: int, data: bytes, extra_headers: dict[str, str] | None = None
+    ) -> None:
         try:
             self.send_response(status)
             self.send_header("Content-Type", "application/json")
@@ -245,7 +255,8 @@ class _Handler(BaseHTTPRequestHandler):
 
 
 class LLMServer:
-    """The fake chat-model server. Use it as a context manager or through the ``llm_server`` fixture."""
+    """The fake chat-model server. Use it as a context manager or through the ``llm_server``
+    fixture."""
 
     def __init__(self, script: Script | None = None) -> None:
         self._lock = threading.Lock()
@@ -268,7 +279,8 @@ class LLMServer:
             self._httpd = _Server(("127.0.0.1", 0), _Handler)
             self._httpd.owner = self
             self._thread = threading.Thread(
-                target=self._httpd.serve_forever, kwargs={"poll_interval": 0.01}, name="llm-server", daemon=True
+                target=self._httpd.serve_forever, kwargs={"poll_interval": 0.01}, name="llm-server",
+                daemon=True,
             )
             self._thread.start()
         return self
@@ -344,12 +356,15 @@ class LLMServer:
                 self._responder, self._replies = None, deque(replies)
         return self
 
-    def fail_next(self, status: int = 500, *, times: int = 1, retry_after: float | None = None) -> LLMServer:
+    def fail_next(
+        self, status: int = 500, *, times: int = 1, retry_after: float | None = None
+    ) -> LLMServer:
         """Answer the next *times* requests with HTTP *status* (429 gets a Retry-After if asked)."""
         return self._queue(Fault("status", status=status, retry_after=retry_after), times)
 
     def hang_next(self, *, times: int = 1, seconds: float | None = None) -> LLMServer:
-        """Never answer the next *times* requests (close after *seconds*, or when the server stops)."""
+        """Never answer the next *times* requests (close after *seconds*, or when the server
+        stops)."""
         return self._queue(Fault("hang", seconds=seconds), times)
 
     def delay_next(self, seconds: float, *, times: int = 1) -> LLMServer:
@@ -398,7 +413,8 @@ class LLMServer:
         if request.protocol == "other":
             with self._lock:
                 self._requests.append(request)
-            handler.send_json(404, {"error": {"message": f"no such endpoint: {request.path}", "type": "not_found"}})
+            handler.send_json(404, {"error": {"message": f"no such endpoint: {request.path}",
+                                              "type": "not_found"}})
             return
         item = self._next_item(request)
         if isinstance(item, Fault) and item.kind == "delay":
@@ -426,7 +442,8 @@ class LLMServer:
             headers = {}
             if fault.retry_after is not None:
                 headers["Retry-After"] = f"{fault.retry_after:g}"
-            handler.send_json(fault.status, self._error(request, fault.status, fault.message), headers)
+            handler.send_json(fault.status, self._error(request, fault.status, fault.message),
+                              headers)
         elif fault.kind == "hang":
             self._stop.wait(fault.seconds)
             handler.drop()
@@ -450,8 +467,10 @@ class LLMServer:
     def _format(self, request: RecordedRequest, reply: Reply) -> dict[str, Any]:
         n = next(self._ids)
         model = reply.model or request.model or "test-model"
-        prompt_tokens = reply.input_tokens if reply.input_tokens is not None else sum(map(_words, request.texts))
-        answer_tokens = reply.output_tokens if reply.output_tokens is not None else _words(reply.text)
+        prompt_tokens = (reply.input_tokens if reply.input_tokens is not None
+                         else sum(map(_words, request.texts)))
+        answer_tokens = (reply.output_tokens if reply.output_tokens is not None
+                         else _words(reply.text))
         if request.protocol == "anthropic":
             return {
                 "id": f"msg_{n:06d}",

@@ -11,8 +11,14 @@ from freemotion.body.frames import quat_wxyz_to_xyzw, quat_xyzw_to_wxyz
 from freemotion.body.skeleton import SKELETON
 from freemotion.motion.clip import Clip
 from freemotion.tracking.metrics import (
-    MAX_HEAD_OFFSET_ERROR_M, MAX_ORIENTATION_ERROR_DEG, PLANT_SPEED_M_S, TrackingMetrics,
-    measure_tracking, planted_feet, tracking_metrics)
+    MAX_HEAD_OFFSET_ERROR_M,
+    MAX_ORIENTATION_ERROR_DEG,
+    PLANT_SPEED_M_S,
+    TrackingMetrics,
+    measure_tracking,
+    planted_feet,
+    tracking_metrics,
+)
 from freemotion.tracking.synthetic import standing
 
 HEAD, PELVIS, SPINE = (SKELETON.index[n] for n in ("head", "pelvis", "spine"))

@@ -6,12 +6,12 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from freemotion.tracking.metrics import FAIL_DISTANCE, tracking_metrics
-from freemotion.tracking.sampling import SamplingTracker
 from freemotion.physics.scene import Scene
-from freemotion.tracking.synthetic import stepping_in_place
+from freemotion.tracking.metrics import FAIL_DISTANCE, tracking_metrics
 from freemotion.tracking.pd import PDTracker
 from freemotion.tracking.registry import TrackerError, make_tracker
+from freemotion.tracking.sampling import SamplingTracker
+from freemotion.tracking.synthetic import stepping_in_place
 
 
 @pytest.fixture(scope="module")
@@ -98,8 +98,8 @@ def test_track_cli_writes_all_outputs(tmp_path):
 
 
 def test_side_by_side_frames_show_both_clips():
+    from freemotion.motion.side_by_side import GAP_PX, side_by_side_frames
     from freemotion.tracking.synthetic import squat
-    from freemotion.physics.video import GAP_PX, side_by_side_frames
 
     ref = squat()
     frames = list(side_by_side_frames(ref, ref.slice(0, 1), width=48, height=40, max_frames=30))
@@ -123,7 +123,7 @@ def test_feedforward_offsets_hold_a_standing_pose_better_than_plain_pd():
     off = feedforward_at_steps(ref)
     errs = []
     for scale in (0.0, 1.0):
-        res = run_tracking(ref, lambda sim, w: ref.window_targets(w, 1)[0]
+        res = run_tracking(ref, lambda sim, w, scale=scale: ref.window_targets(w, 1)[0]
                            + scale * off[w * ref.n_sub + ref.n_sub // 2], stop_on_failure=False)
         errs.append(tracking_metrics(clip, res.clip)["mpjpe_mm"])
     assert errs[1] < errs[0]

@@ -52,7 +52,8 @@ def canvas_pixels(page) -> np.ndarray:
     """The canvas region of a screenshot, (H, W, 3) uint8."""
     png = page.screenshot()
     rect = page.evaluate("(() => { const r = document.getElementById('fm-canvas')"
-                         ".getBoundingClientRect(); return [r.left, r.top, r.right, r.bottom]; })()")
+                         ".getBoundingClientRect(); "
+                         "return [r.left, r.top, r.right, r.bottom]; })()")
     img = np.asarray(Image.open(io.BytesIO(png)).convert("RGB"))
     x0, y0, x1, y1 = (int(round(v)) for v in rect)
     return img[y0:y1, x0:x1]
@@ -155,7 +156,8 @@ def test_speed_mode_and_orbit_controls(page):
     az = page.evaluate("viewer.state.cam.az")
     dist = page.evaluate("viewer.state.cam.dist")
     rect = page.evaluate("(() => { const r = document.getElementById('fm-canvas')"
-                         ".getBoundingClientRect(); return [r.left, r.top, r.width, r.height]; })()")
+                         ".getBoundingClientRect(); "
+                         "return [r.left, r.top, r.width, r.height]; })()")
     cx, cy = rect[0] + rect[2] / 2, rect[1] + rect[3] / 2
     page.drag(cx, cy, cx + 100, cy)
     assert page.evaluate("viewer.state.cam.az") == pytest.approx(az - 40.0, abs=1.0)

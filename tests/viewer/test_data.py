@@ -13,8 +13,13 @@ from typer.testing import CliRunner
 from freemotion.body.frames import mj_to_agent
 from freemotion.body.mjcf import SIDE_RGBA
 from freemotion.body.skeleton import SKELETON
-from freemotion.viewer import VIEWER_DATA_FORMAT, KeyframeInfo, ViewerError, viewer_data, \
-    write_viewer
+from freemotion.viewer import (
+    VIEWER_DATA_FORMAT,
+    KeyframeInfo,
+    ViewerError,
+    viewer_data,
+    write_viewer,
+)
 from freemotion.viewer.bench import walking_like_clip
 from freemotion.viewer.scene_data import compile_model
 from tests.viewer.clips import keyframes, png_bytes, scene_parts, standing_clip, waving_clip
@@ -77,7 +82,8 @@ def test_quaternions_are_continuous(data):
 
 
 def test_geom_world_poses_match_mujoco(waving, data):
-    """Body pose (x) local geom pose, as the page composes them, lands where MuJoCo puts the geom."""
+    """Body pose (x) local geom pose, as the page composes them, lands where MuJoCo puts the
+    geom."""
     model = compile_model(None)
     mdata = mujoco.MjData(model)
     from freemotion.body.kinematics import QposLayout
@@ -214,7 +220,8 @@ def test_cli_view_writes_the_page(tmp_path, waving):
     trk = waving.slice(0, 20).save(tmp_path / "trk.npz")
     (tmp_path / "kf.png").write_bytes(png_bytes())
     (tmp_path / "kf.json").write_text(json.dumps([
-        {"time_s": 0.5, "description": "lift", "details": {"commands": "bend"}, "image": "kf.png"}]))
+        {"time_s": 0.5, "description": "lift", "details": {"commands": "bend"},
+         "image": "kf.png"}]))
     out = tmp_path / "out" / "viewer.html"
     r = CliRunner().invoke(app, ["view", str(kin), "--tracked", str(trk), "--keyframes",
                                  str(tmp_path / "kf.json"), "--out", str(out), "--json"])

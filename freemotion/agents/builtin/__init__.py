@@ -1,6 +1,12 @@
 """The offline procedural planner behind the ``builtin`` model spec (see :mod:`.planner`)."""
 
-from freemotion.agents.builtin.catalog import MOTIONS, STYLES, CatalogueError, catalogue_text, recognise
+from freemotion.agents.builtin.catalog import (
+           MOTIONS,
+           STYLES,
+           CatalogueError,
+           catalogue_text,
+           recognise,
+)
 from freemotion.agents.builtin.planner import BuiltinPlanner, builtin_factory
 from freemotion.llm import register_backend
 

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import re
 from dataclasses import dataclass, field, replace
+from typing import Any
 
 from freemotion.agents.builtin.posture import Posture
 from freemotion.errors import InputError
@@ -111,13 +112,13 @@ STYLES: tuple[Style, ...] = (
 )
 
 
-def P(anchor: str | None = "left", **kw) -> Posture:  # noqa: N802 - a table helper
+def P(anchor: str | None = "left", **kw: Any) -> Posture:  # noqa: N802 - a table helper
     place = {k: kw.pop(k) for k in ("advance", "side", "lift", "yaw", "pitch", "feet_follow")
              if k in kw}
     return Posture(angles=kw, anchor=anchor, **place)
 
 
-STAND = dict()
+STAND: dict[str, float] = {}
 ARMS_REST: dict[str, float] = {}
 
 
@@ -138,7 +139,8 @@ def _walk(step: float = 22.0, back: float = 15.0, arm: float = 20.0) -> tuple[St
         return Step(P(stance, **{f"hip_{s}": 15, f"knee_{s}": 45, f"ankle_{s}": 5,
                                  f"hip_{t}": -2, f"knee_{t}": 5, "elb_l": 12, "elb_r": 12,
                                  "spine": 3}), dt,
-                    f"The {swing} leg swings forward past the standing {('right' if swing == 'left' else 'left')} "
+                    f"The {swing} leg swings forward past the standing "
+                    f"{'right' if swing == 'left' else 'left'} "
                     f"leg with the knee bent, the body passes over the supporting foot")
 
     stop = Step(P("left"), 0.5, "The right foot closes beside the left and the humanoid "
@@ -391,6 +393,7 @@ def plan_steps(instruction: str, variant: int = 0) -> tuple[Motion, Style, list[
     variants, modulo their number)."""
     motion, style = recognise(instruction)
     steps = motion.variants[variant % len(motion.variants)]
-    if motion.name == "jump" and re.search(r"forward|over|across|ahead|long jump", instruction.lower()):
+    forward = re.search(r"forward|over|across|ahead|long jump", instruction.lower())
+    if motion.name == "jump" and forward:
         steps = _jump(advance=0.5)
     return motion, style, [style.apply(s, i) for i, s in enumerate(steps)]

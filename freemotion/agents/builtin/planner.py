@@ -27,7 +27,7 @@ is 0. It is a baseline for a fixed catalogue, not an open-set model.
 from __future__ import annotations
 
 import re
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from functools import lru_cache
 
 import numpy as np
@@ -39,6 +39,7 @@ from freemotion.agents.coordinates import format_vector, parse_joint_coordinates
 from freemotion.agents.spec import (
     DESCRIBED_PARTS,
     PART_LABELS,
+    DesignDone,
     KeyframeSpec,
     PelvisMovement,
     PelvisRotation,
@@ -47,6 +48,7 @@ from freemotion.body.pose import Pose
 from freemotion.body.skeleton import SKELETON
 from freemotion.commands import CommandError, format_command, parse_command, part_commands
 from freemotion.commands.types import (
+    Command,
     EndEffectorMovement,
     JointMovement,
     JointRoll,
@@ -54,6 +56,13 @@ from freemotion.commands.types import (
     PelvisWithSupport,
 )
 from freemotion.llm import ChatModel, Completion, GenerationParams, LLMResponseError, Message
+
+
+def _vec3(v: np.ndarray, digits: int) -> tuple[float, float, float]:
+    """A command's 3-vector, rounded to ``digits`` decimals."""
+    x, y, z = (round(float(c), digits) for c in v)
+    return (x, y, z)
+
 
 #: A target counts as reached within this distance (metres).
 TOLERANCE_M = 0.02
@@ -87,9 +96,11 @@ def _words(deg: float, pos: str, neg: str) -> str | None:
 class BuiltinPlanner(ChatModel):
     """See the module docstring. ``name`` is ``"builtin"``."""
 
-    def __init__(self, name: str = "builtin"):
+    def __init__(self, name: str = "builtin") -> None:
         self.name = name
         self.builder = PostureBuilder()
+        # A cache per planner (not on the method, which would keep every planner alive).
+        self._plan = lru_cache(maxsize=64)(self._make_plan)
 
     # --- dispatch ----------------------------------------------------------------------------
     def complete(self, messages: Sequence[Message], params: GenerationParams) -> Completion:
@@ -106,8 +117,7 @@ class BuiltinPlanner(ChatModel):
             latency_s=0.0, cached=False, attempts=0, stop_reason="stop")
 
     # --- designer ----------------------------------------------------------------------------
-    @lru_cache(maxsize=64)
-    def _plan(self, instruction: str, variant: int, jitter: float, task: str = ""
+    def _make_plan(self, instruction: str, variant: int, jitter: float, task: str = ""
               ) -> tuple[str, str, list[Step], list[Pose]]:
         motion, style, steps = plan_steps(instruction, variant)
         hint = parse_hint(task)
@@ -183,7 +193,7 @@ class BuiltinPlanner(ChatModel):
                             pelvis_rotation=rotation, pelvis_movement=movement)
 
     @staticmethod
-    def _describe(part: str, a) -> str:
+    def _describe(part: str, a: Callable[[str], float]) -> str:
         bits: list[str | None]
         if part.endswith("_leg"):
             s = part[0]
@@ -234,6 +244,7 @@ class BuiltinPlanner(ChatModel):
                 issued.append(parse_command(body.strip(), part))
             except CommandError:
                 pass
+        command: Command | None
         if part == "pelvis":
             command = self._pelvis(first, parse_joint_coordinates(first), current, issued)
         else:
@@ -253,7 +264,7 @@ class BuiltinPlanner(ChatModel):
         return out
 
     def _pelvis(self, first: str, start: dict[str, np.ndarray], current: dict[str, np.ndarray],
-                issued: list) -> PelvisWithSupport | PelvisWithoutSupport | None:
+                issued: list[Command]) -> PelvisWithSupport | PelvisWithoutSupport | None:
         partial = _PARTIAL.search(first)
         general = _GENERAL.search(first)
         text = partial.group(1) if partial else ""
@@ -267,6 +278,8 @@ class BuiltinPlanner(ChatModel):
 
         spec = parse_designer_output(spec_text + "The time interval between the current state "
                                      "and the predicted next keyframe is 1 seconds.")
+        if isinstance(spec, DesignDone):  # the text above always states a keyframe
+            return None
         move = np.array(spec.pelvis_movement.vector_agent() if spec.pelvis_movement
                         else (0.0, 0.0, 0.0))
         yaw = spec.pelvis_rotation.yaw_left_deg() if spec.pelvis_rotation else 0.0
@@ -285,16 +298,17 @@ class BuiltinPlanner(ChatModel):
         side = current["left_hip"] - current["right_hip"]
         side[1] = 0.0
         side = side / max(float(np.linalg.norm(side)), 1e-9)
-        rotation = (0.0, 0.0, 0.0) if rotated else tuple(
-            round(float(v), 1) for v in pitch * side + np.array([0.0, yaw, 0.0]))
-        movement = tuple(round(float(v), 3) for v in error)
+        rotation = (0.0, 0.0, 0.0) if rotated else _vec3(
+            pitch * side + np.array([0.0, yaw, 0.0]), 1)
+        movement = _vec3(error, 3)
         support = tuple(f"{s}_ankle" for s in ("left", "right")
                         if current[f"{s}_ankle"][1] < PLANTED_ANKLE_M)
         if support and abs(pitch) < 20:
             return PelvisWithSupport(rotation, movement, support)
         return PelvisWithoutSupport(rotation, movement)
 
-    def _limb(self, part: str, first: str, current: dict[str, np.ndarray], issued: list):
+    def _limb(self, part: str, first: str, current: dict[str, np.ndarray], issued: list[Command]
+              ) -> JointMovement | JointRoll | EndEffectorMovement | None:
         partial = _PARTIAL.search(first)
         general = _GENERAL.search(first)
         targets = self._targets(partial.group(1) if partial else "")
@@ -313,14 +327,14 @@ class BuiltinPlanner(ChatModel):
                 if roll is not None:
                     return roll
             if tried.count(joint) < TRIES_PER_JOINT:
-                return JointMovement(joint, tuple(round(float(v), 3) for v in error))
+                return JointMovement(joint, _vec3(error, 3))
         effectors = part_commands(part)[1].choices if part.endswith(("_leg", "_arm")) else ()
         used_effector = any(isinstance(c, EndEffectorMovement) for c in issued)
         for effector in effectors:
             if effector in targets and not used_effector:
                 error = targets[effector] - current[effector]
                 if np.linalg.norm(error) > TOLERANCE_M:
-                    return EndEffectorMovement(effector, tuple(round(float(v), 3) for v in error))
+                    return EndEffectorMovement(effector, _vec3(error, 3))
         return None
 
 

@@ -26,6 +26,7 @@ import re
 from dataclasses import dataclass
 
 import numpy as np
+import numpy.typing as npt
 
 from freemotion.agents.builtin.catalog import Step, Style
 from freemotion.agents.builtin.posture import Posture
@@ -105,7 +106,7 @@ def parse_hint(text: str | None) -> TaskHint:
     contact = _CONTACT.search(text)
     approach, feet = _APPROACH.search(text), _FEET.search(text)
     wide, mattress = _WIDE.search(text), _MATTRESS.search(text)
-    stones = sorted(((int(m.group(1)), _vec(m.group(2))) for m in _STONE.finditer(text)))
+    stones = sorted((int(m.group(1)), _vec(m.group(2))) for m in _STONE.finditer(text))
     return TaskHint(
         joint=contact.group(1).lower() if contact else None,
         point=_vec(contact.group(2)) if contact else None,
@@ -136,7 +137,7 @@ def wrap(deg: float) -> float:
     return (deg + 180.0) % 360.0 - 180.0
 
 
-def _flat(v) -> np.ndarray:
+def _flat(v: npt.ArrayLike) -> np.ndarray:
     a = np.array(v, dtype=float)
     a[1] = 0.0
     n = np.linalg.norm(a)
@@ -281,8 +282,8 @@ def _sit(hint: TaskHint, w: Walker) -> None:
                                 place=(("pelvis", tuple(half)),) + feet), 0.8,
                         "The humanoid bends the knees and hips, leans forward and lowers the "
                         "pelvis back toward the seat"))
-    sit = {"hip_l": 85, "hip_r": 85, "knee_l": 90, "knee_r": 90, "sh_l": 15, "sh_r": 15,
-           "elb_l": 30, "elb_r": 30}
+    sit: dict[str, float] = {"hip_l": 85, "hip_r": 85, "knee_l": 90, "knee_r": 90,
+                             "sh_l": 15, "sh_r": 15, "elb_l": 30, "elb_r": 30}
     w.steps.append(Step(Posture({**sit, "spine": 12}, anchor=None,
                                 place=(("pelvis", tuple(target)),) + feet), 0.9,
                         "The humanoid sits down with the pelvis on the seat, hands on the thighs"))
@@ -353,8 +354,8 @@ def _lie(hint: TaskHint, w: Walker) -> None:
 def _stones(hint: TaskHint, w: Walker) -> None:
     prev = np.zeros(3)
     last = len(hint.stones) - 1
-    for i, c in enumerate(hint.stones):
-        c = np.array(c)
+    for i, stone in enumerate(hint.stones):
+        c = np.array(stone)
         h = heading_of(c - prev) if np.hypot(*(c - prev)[[0, 2]]) > 1e-6 else w.heading
         side = w.next_side
         sign = 1.0 if side == "left" else -1.0

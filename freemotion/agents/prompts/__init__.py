@@ -12,6 +12,7 @@ import re
 import shutil
 from dataclasses import dataclass
 from importlib import resources
+from importlib.abc import Traversable
 from pathlib import Path
 from string import Template
 
@@ -50,7 +51,7 @@ class PromptTemplate:
                               f"${e.args[0]}") from None
 
 
-def _path(name: str):
+def _path(name: str) -> Traversable:
     return resources.files(__package__).joinpath(f"{name}.txt")
 
 

@@ -8,7 +8,8 @@ simulated second, and the training wall time of the checkpoint; ``runs`` lists e
 (clip, scene) run and ``by_scene`` / ``by_source`` the same numbers per group.
 
 Clips: the CMU BVH files in ``cmu_dir`` (imported at 20 fps by the motion package) and the
-physics package's interpolated keyframe clips (:data:`freemotion.tracking.synthetic.SYNTHETIC_CLIPS`).
+physics package's interpolated keyframe clips
+(:data:`freemotion.tracking.synthetic.SYNTHETIC_CLIPS`).
 Scenes: flat, and with ``terrain`` also rough terrain and stepping stones (default parameters).
 """
 
@@ -25,8 +26,8 @@ BENCH_SCENES = ("flat", "terrain", "stepping_stones")
 
 def bench_clips(cmu_dir: str | Path | None = None, max_clips: int | None = None) -> list:
     """(source, clip) pairs: CMU clips from ``cmu_dir`` (if it exists) and the synthetic ones."""
-    from freemotion.tracking.synthetic import SYNTHETIC_CLIPS
     from freemotion.motion.io import load_clip
+    from freemotion.tracking.synthetic import SYNTHETIC_CLIPS
 
     out = []
     if cmu_dir is not None and Path(cmu_dir).is_dir():

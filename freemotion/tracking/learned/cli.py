@@ -8,7 +8,7 @@ import time
 from contextlib import AbstractContextManager, ExitStack
 from enum import Enum
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Optional
+from typing import TYPE_CHECKING, Any
 
 import typer
 from rich.console import Console
@@ -57,7 +57,7 @@ class _TrainingDisplay(TrainObserver):
         self.stack = ExitStack()
         self.t0 = time.perf_counter()
 
-    def __enter__(self) -> "_TrainingDisplay":
+    def __enter__(self) -> _TrainingDisplay:
         return self
 
     def __exit__(self, *exc: object) -> None:
@@ -98,12 +98,14 @@ def register(app: typer.Typer, *, bench_app: typer.Typer, eval_app: typer.Typer)
                                         help="Scene(s) every clip is trained in: flat, terrain, "
                                              "stepping_stones, objects or a scene file; repeat."),
         minutes: float = typer.Option(10.0, help="Wall-clock minutes to train in this run."),
-        max_iters: Optional[int] = typer.Option(None, "--max-iters",
+        max_iters: int | None = typer.Option(None, "--max-iters",
                                                 help="Stop at this many iterations in total."),
         device: DeviceName = typer.Option(DeviceName.cpu, help="Where the networks train."),
         workers: int = typer.Option(0, help="Rollout worker processes (0: collect in process)."),
         resume: bool = typer.Option(False, "--resume", help="Continue from --out if it exists."),
-        config: ConfigName = typer.Option(ConfigName.cpu, help="Network sizes and schedule (tiny: smoke tests only)."),
+        config: ConfigName = typer.Option(ConfigName.cpu,
+                                          help="Network sizes and schedule (tiny: smoke "
+                                               "tests only)."),
         action: ActionModeName = typer.Option(ActionModeName.absolute,
                                               help="PD targets absolute (paper), residual to "
                                                    "the reference pose, or residual to the "
@@ -114,7 +116,7 @@ def register(app: typer.Typer, *, bench_app: typer.Typer, eval_app: typer.Typer)
                                                 "only at the end)."),
         keep_buffer: bool = typer.Option(True, "--keep-buffer/--no-buffer",
                                          help="Save the replay buffer beside the checkpoint."),
-        export: Optional[Path] = typer.Option(None, help="Also write a small copy without "
+        export: Path | None = typer.Option(None, help="Also write a small copy without "
                                                          "optimiser states, and its manifest "
                                                          "(.json) beside it."),
         export_best: bool = typer.Option(True, "--export-best/--export-last",
@@ -157,12 +159,12 @@ def register(app: typer.Typer, *, bench_app: typer.Typer, eval_app: typer.Typer)
 
     @bench_app.command("controlvae")
     def bench_cmd(
-        policy: Optional[Path] = typer.Option(None, help="Checkpoint (default: the shipped one)."),
-        cmu: Optional[Path] = typer.Option(None, help="Folder of CMU BVH clips (default: "
+        policy: Path | None = typer.Option(None, help="Checkpoint (default: the shipped one)."),
+        cmu: Path | None = typer.Option(None, help="Folder of CMU BVH clips (default: "
                                                       "mocap/cmu in the shared folder)."),
         terrain: bool = typer.Option(True, "--terrain/--flat-only",
                                      help="Also run every clip on rough terrain and stones."),
-        max_clips: Optional[int] = typer.Option(None, help="Use at most this many CMU clips."),
+        max_clips: int | None = typer.Option(None, help="Use at most this many CMU clips."),
         tracker: str = typer.Option("controlvae", help="Tracker to measure on the same runs: "
                                                        "controlvae, sampling or pd (side by "
                                                        "side)."),
@@ -189,12 +191,12 @@ def register(app: typer.Typer, *, bench_app: typer.Typer, eval_app: typer.Typer)
 
     @bench_app.command("distill-labels")
     def labels_cmd(
-        clip: Optional[Path] = typer.Option(None, help="Clip (.bvh, .npz) whose expert run is "
+        clip: Path | None = typer.Option(None, help="Clip (.bvh, .npz) whose expert run is "
                                                        "probed (default: CMU 02_02 in the "
                                                        "shared folder)."),
         seeds: int = typer.Option(6, help="Re-plans per probed state."),
         every: int = typer.Option(5, help="Probe every N control windows."),
-        data: Optional[Path] = typer.Option(None, help="A <ckpt>.distill.npz: also measure how "
+        data: Path | None = typer.Option(None, help="A <ckpt>.distill.npz: also measure how "
                                                        "much of its labels an MLP predicts "
                                                        "from the student's inputs."),
         as_json: bool = typer.Option(False, "--json", help="Print one JSON object."),

@@ -25,8 +25,13 @@ from freemotion.body.pose import HINGE_HI, HINGE_LO
 from freemotion.physics.sim import Simulation, SimulationDiverged
 from freemotion.tracking.learned.config import ModelConfig
 from freemotion.tracking.learned.data import Task
-from freemotion.tracking.learned.features import (flat_obs, observe, pack_state, state_height_maps,
-                                          target_extra)
+from freemotion.tracking.learned.features import (
+    flat_obs,
+    observe,
+    pack_state,
+    state_height_maps,
+    target_extra,
+)
 from freemotion.tracking.learned.networks import Policy
 
 ACT_LO = torch.as_tensor(HINGE_LO.reshape(-1), dtype=torch.float32)

@@ -138,7 +138,8 @@ class Task:
 def window_feedforward(sim: Simulation, clip: Clip, scene: Scene) -> np.ndarray:
     """(T, 69) float32 feed-forward offsets (rad) of the window ending at each frame of the
     control-rate ``clip``: the mean of the offsets at its two ends, as the sampling tracker
-    takes them at the window's middle (:func:`freemotion.tracking.feedforward.feedforward_offsets`)."""
+    takes them at the window's middle
+    (:func:`freemotion.tracking.feedforward.feedforward_offsets`)."""
     from freemotion.tracking.feedforward import feedforward_offsets
 
     off = feedforward_offsets(sim, clip, scene).reshape(clip.num_frames, -1)

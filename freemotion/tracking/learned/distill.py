@@ -8,16 +8,17 @@ learns what to do in the states its own mistakes lead to.
 One iteration (:meth:`Distiller.iteration`):
 
 1. roll out ``episodes_per_iter`` episodes (start frames drawn where the student is weakest, as
-   in :class:`~freemotion.tracking.learned.train.Trainer`); at every control step the expert plans from
-   the current state, and the executed action is the expert's with probability β (1 in the first
-   iteration, then ``beta_decay``ⁱ) and the student's otherwise; the (state, reference, expert
-   action) triple is stored;
+   in :class:`~freemotion.tracking.learned.train.Trainer`); at every control step the expert
+   plans from the current state, and the executed action is the expert's with probability β (1
+   in the first iteration, then ``beta_decay``ⁱ) and the student's otherwise; the (state,
+   reference, expert action) triple is stored;
 2. ``updates`` mini-batches drawn from all the aggregated data: L1 between the student's action
    (posterior mean + std·ε through the decoder) and the expert's, plus the KL to the learnable
    prior with the ControlVAE weight.
 
 The aggregated data is saved beside the checkpoint (``<ckpt>.distill.npz``, :meth:`Distiller.save`)
-so that a resumed run keeps every expert label. The result is a normal checkpoint (the world model in it is untrained and unused by the tracker).
+so that a resumed run keeps every expert label. The result is a normal checkpoint (the world
+model in it is untrained and unused by the tracker).
 The expert is the planner of :mod:`freemotion.tracking.sampling` (``_Planner``, private
 there; the physics package may want to expose it).
 """
@@ -31,15 +32,20 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from freemotion.tracking.reference import Reference
-from freemotion.tracking.sampling import SamplingConfig, _Planner
 from freemotion.physics.sim import SimulationDiverged
 from freemotion.tracking.learned.checkpoint import TrackingCheckpointError
-from freemotion.tracking.learned.collect import (EpisodeResult, act, decode_action, policy_inputs,
-                                         start_episode)
+from freemotion.tracking.learned.collect import (
+    EpisodeResult,
+    act,
+    decode_action,
+    policy_inputs,
+    start_episode,
+)
 from freemotion.tracking.learned.features import pack_state, state_height_maps
 from freemotion.tracking.learned.networks import kl_divergence
 from freemotion.tracking.learned.train import IterationLog, Trainer
+from freemotion.tracking.reference import Reference
+from freemotion.tracking.sampling import SamplingConfig, _Planner
 
 
 @dataclass(frozen=True)

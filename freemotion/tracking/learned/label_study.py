@@ -23,11 +23,11 @@ import numpy as np
 import torch
 
 from freemotion.motion.clip import Clip
-from freemotion.tracking.reference import Reference
-from freemotion.tracking.sampling import SamplingConfig, _Planner
 from freemotion.physics.scene import Scene
 from freemotion.tracking.learned.checkpoint import TrackingCheckpointError
 from freemotion.tracking.learned.data import Task
+from freemotion.tracking.reference import Reference
+from freemotion.tracking.sampling import SamplingConfig, _Planner
 
 
 def label_spread(clip: Clip, scene: Scene | None = None, *, seeds: int = 6, every: int = 5,

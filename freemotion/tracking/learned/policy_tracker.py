@@ -18,14 +18,18 @@ import torch
 from freemotion.motion.clip import Clip
 from freemotion.physics.scene import Scene
 from freemotion.physics.sim import Simulation
-from freemotion.tracking.reference import Reference, run_tracking
 from freemotion.tracking.base import Progress, TrackResult
-from freemotion.tracking.learned.checkpoint import TrackingCheckpointError, load_checkpoint, load_state
+from freemotion.tracking.learned.checkpoint import (
+    TrackingCheckpointError,
+    load_checkpoint,
+    load_state,
+)
 from freemotion.tracking.learned.collect import act
 from freemotion.tracking.learned.config import model_config_from_dict
 from freemotion.tracking.learned.data import Task
 from freemotion.tracking.learned.features import pack_state, state_height_maps
 from freemotion.tracking.learned.networks import Policy
+from freemotion.tracking.reference import Reference, run_tracking
 
 #: The checkpoint shipped with the package.
 DEFAULT_CHECKPOINT = Path(__file__).parent / "checkpoints" / "default.pt"
@@ -90,7 +94,8 @@ class ControlVAETracker:
                                   info={"checkpoint": str(self.path),
                                         "config": self.config_name,
                                         "action_mode": self.policy.cfg.action_mode,
-                                        "train_wall_s": float(self.counters.get("train_wall_s", 0.0)),
+                                        "train_wall_s": float(
+                                            self.counters.get("train_wall_s", 0.0)),
                                         "train_env_steps": int(self.counters.get("env_steps", 0))})
         finally:
             torch.set_num_threads(old)

@@ -41,14 +41,26 @@ import numpy as np
 import torch
 from torch import nn
 
-from freemotion.tracking.sampling import noise_scale
 from freemotion.physics.sim import Simulation, SimulationDiverged
 from freemotion.tracking.learned.checkpoint import TrackingCheckpointError
-from freemotion.tracking.learned.collect import (ACT_HI, ACT_LO, Collector, EpisodeResult,
-                                         policy_inputs, start_episode)
-from freemotion.tracking.learned.features import HM_DIM, OBS_DIM, TARGET_EXTRA, pack_state, state_height_maps
+from freemotion.tracking.learned.collect import (
+    ACT_HI,
+    ACT_LO,
+    Collector,
+    EpisodeResult,
+    policy_inputs,
+    start_episode,
+)
+from freemotion.tracking.learned.features import (
+    HM_DIM,
+    OBS_DIM,
+    TARGET_EXTRA,
+    pack_state,
+    state_height_maps,
+)
 from freemotion.tracking.learned.networks import Policy, kl_divergence, mlp
 from freemotion.tracking.learned.train import IterationLog, Trainer
+from freemotion.tracking.sampling import noise_scale
 
 
 @dataclass(frozen=True)
@@ -340,7 +352,8 @@ class PPO:
             obs, tgt = policy_inputs(X["state"], X["hm"], X["target"], X["target_hm"])
             nobs, ntgt = policy_inputs(X["next_state"], X["next_hm"], X["next_target"],
                                        X["next_target_hm"])
-            if not bool(tr.policy.obs_norm.fitted):  # a fresh policy: the first rollouts' statistics
+            # a fresh policy: the first rollouts' statistics
+            if not bool(tr.policy.obs_norm.fitted):
                 for norm, x in ((tr.policy.obs_norm, obs), (tr.policy.target_norm, tgt),
                                 (tr.policy.hm_norm, X["hm"])):
                     norm.fit(x)

@@ -12,10 +12,11 @@ with its manifest. A :class:`TrainObserver` is told what happens (progress displ
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from contextlib import AbstractContextManager, nullcontext
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Callable
+from typing import TYPE_CHECKING, Any
 
 from freemotion.tracking.learned.config import ConfigError
 

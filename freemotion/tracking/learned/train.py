@@ -36,16 +36,38 @@ import torch
 from freemotion.errors import FreeMotionError
 from freemotion.physics.character import CONTROL_HZ
 from freemotion.tracking.learned.buffer import ReplayBuffer
-from freemotion.tracking.learned.checkpoint import (CHECKPOINT_FORMAT, TrackingCheckpointError,
-                                            load_buffer, load_checkpoint, load_state,
-                                            save_buffer, save_checkpoint)
-from freemotion.tracking.learned.collect import (Collector, Episode, EpisodeResult, decode_action,
-                                         policy_inputs)
-from freemotion.tracking.learned.config import (LossWeights, ModelConfig, TrainConfig,
-                                        model_config_from_dict, train_config_from_dict)
+from freemotion.tracking.learned.checkpoint import (
+    CHECKPOINT_FORMAT,
+    TrackingCheckpointError,
+    load_buffer,
+    load_checkpoint,
+    load_state,
+    save_buffer,
+    save_checkpoint,
+)
+from freemotion.tracking.learned.collect import (
+    Collector,
+    Episode,
+    EpisodeResult,
+    decode_action,
+    policy_inputs,
+)
+from freemotion.tracking.learned.config import (
+    LossWeights,
+    ModelConfig,
+    TrainConfig,
+    model_config_from_dict,
+    train_config_from_dict,
+)
 from freemotion.tracking.learned.data import Task, clip_hash
-from freemotion.tracking.learned.features import (delta_local, flat_obs, heading, height_maps,
-                                          integrate, observe)
+from freemotion.tracking.learned.features import (
+    delta_local,
+    flat_obs,
+    heading,
+    height_maps,
+    integrate,
+    observe,
+)
 from freemotion.tracking.learned.networks import Policy, WorldModel, kl_divergence
 
 DT = 1.0 / CONTROL_HZ
@@ -62,7 +84,8 @@ FAIL_LOOKBACK = 10
 class TrainingError(FreeMotionError, RuntimeError):
     """Training cannot start or continue (no tasks, CUDA missing, incompatible resume)."""
 
-    #: Each is a usage error (what was asked for cannot be done here); RuntimeError kept for callers.
+    #: Each is a usage error (what was asked for cannot be done here); RuntimeError kept for
+    #: callers.
     exit_code = 2
 
 
@@ -158,7 +181,8 @@ class Trainer:
             n = t.num_frames
             ref[k, :n], ref_hm[k, :n] = t.ref_states, t.ref_hm
             ref_a[k, :n] = t.action_base(self.model_cfg.action_mode)
-            ref[k, n:], ref_hm[k, n:], ref_a[k, n:] = ref[k, n - 1], ref_hm[k, n - 1], ref_a[k, n - 1]
+            ref[k, n:], ref_hm[k, n:], ref_a[k, n:] = (ref[k, n - 1], ref_hm[k, n - 1],
+                                                       ref_a[k, n - 1])
         self.ref = torch.as_tensor(ref, device=self.device)
         self.ref_hm = torch.as_tensor(ref_hm, device=self.device)
         self.ref_a = torch.as_tensor(ref_a, device=self.device)
@@ -312,7 +336,8 @@ class Trainer:
             for j in range(cfg.policy_rollout):
                 f = torch.as_tensor(np.minimum(frame + j + 1, self.lengths[task] - 1),
                                     device=self.device)
-                ref, ref_hm, ref_a = self.ref[task_t, f], self.ref_hm[task_t, f], self.ref_a[task_t, f]
+                ref, ref_hm, ref_a = (self.ref[task_t, f], self.ref_hm[task_t, f],
+                                      self.ref_a[task_t, f])
                 obs, tgt = policy_inputs(s, hm, ref, ref_hm)
                 mu, res = self.policy.latent(obs, tgt, hm)
                 z = mu + res + std * torch.randn_like(mu)
@@ -348,7 +373,8 @@ class Trainer:
         errs = np.concatenate([r.errors for r in res if len(r.errors)] or [np.zeros(1)])
         return {"eval_success": float(np.mean(ok)) if ok else 0.0,
                 "eval_mpjpe_mm": float(errs.mean() * 1000.0),
-                "per_task": {self.tasks[e.task].name: bool(o) for e, o in zip(eps, ok, strict=True)}}
+                "per_task": {self.tasks[e.task].name: bool(o)
+                             for e, o in zip(eps, ok, strict=True)}}
 
     def iteration(self) -> IterationLog:
         t0 = time.perf_counter()
@@ -542,7 +568,8 @@ def train(trainer: Trainer, out: Path, opts: RunOptions,
           on_iteration: Callable[[IterationLog, dict], None] | None = None,
           step: Callable[[], IterationLog] | None = None,
           on_save: Callable[[Path], None] | None = None) -> dict:
-    """Run iterations (``step``, default :meth:`Trainer.iteration`) until ``minutes`` of wall time (this session) or ``max_iters`` in total;
+    """Run iterations (``step``, default :meth:`Trainer.iteration`) until ``minutes`` of wall
+    time (this session) or ``max_iters`` in total;
     checkpoint every ``checkpoint_minutes`` and at the end; evaluate every ``eval_every``
     iterations and at the end; ``on_save(out)`` after every checkpoint (a method's own state).
     Returns the last evaluation."""

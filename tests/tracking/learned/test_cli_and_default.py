@@ -10,7 +10,8 @@ def test_train_tracker_command_writes_a_resumable_checkpoint(tmp_path, short_cli
     short_clip.save(clip)
     out = tmp_path / "ck.pt"
     args = ["train-tracker", str(clip), "--out", str(out), "--max-iters", "1",
-            "--config", "tiny", "--action", "residual", "--eval-every", "0", "--export", str(tmp_path / "small.pt")]
+            "--config", "tiny", "--action", "residual", "--eval-every", "0",
+            "--export", str(tmp_path / "small.pt")]
     r = CliRunner().invoke(app, args)
     assert r.exit_code == 0, r.output
     summary = json.loads(r.stdout.strip().splitlines()[-1])
@@ -39,12 +40,14 @@ def test_train_tracker_reports_bad_inputs(tmp_path):
 def test_default_checkpoint_loads_and_is_small():
     from freemotion.tracking.learned.policy_tracker import DEFAULT_CHECKPOINT, ControlVAETracker
 
-    assert DEFAULT_CHECKPOINT.is_file(), "the package ships freemotion/tracking/learned/checkpoints/default.pt"
+    assert DEFAULT_CHECKPOINT.is_file(), (
+        "the package ships freemotion/tracking/learned/checkpoints/default.pt")
     assert DEFAULT_CHECKPOINT.stat().st_size <= 20 * 2**20
     trk = ControlVAETracker()
     assert trk.policy.cfg.experts == 6
     manifest = json.loads(DEFAULT_CHECKPOINT.with_suffix(".json").read_text())
-    assert manifest["command"].startswith("freemotion train-tracker") or "train-tracker" in manifest["command"]
+    assert (manifest["command"].startswith("freemotion train-tracker")
+            or "train-tracker" in manifest["command"])
     assert manifest["clips"]
 
 

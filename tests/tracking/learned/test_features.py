@@ -2,9 +2,19 @@ import numpy as np
 import torch
 
 from freemotion.physics.sim import Simulation
-from freemotion.tracking.learned.features import (HM_DIM, OBS_DIM, delta_local, flat_obs, integrate,
-                                          observe, pack_state, quat_exp, quat_mul, quat_to_mat,
-                                          state_height_maps)
+from freemotion.tracking.learned.features import (
+    HM_DIM,
+    OBS_DIM,
+    delta_local,
+    flat_obs,
+    integrate,
+    observe,
+    pack_state,
+    quat_exp,
+    quat_mul,
+    quat_to_mat,
+    state_height_maps,
+)
 
 
 def _state(sim: Simulation) -> torch.Tensor:

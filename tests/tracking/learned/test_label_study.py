@@ -5,9 +5,9 @@ import pytest
 from typer.testing import CliRunner
 
 from freemotion.cli import app
-from freemotion.tracking.sampling import SamplingConfig
 from freemotion.tracking.learned.checkpoint import TrackingCheckpointError
 from freemotion.tracking.learned.label_study import label_predictability, label_spread
+from freemotion.tracking.sampling import SamplingConfig
 
 
 def test_label_spread_replans_from_the_same_state(short_clip):

@@ -2,8 +2,15 @@ import numpy as np
 import torch
 
 from freemotion.tracking.learned.features import HM_DIM, OBS_DIM, TARGET_EXTRA
-from freemotion.tracking.learned.networks import (ACTION_DIM, MoEDecoder, Policy, Posterior, Prior,
-                                          WorldModel, kl_divergence)
+from freemotion.tracking.learned.networks import (
+    ACTION_DIM,
+    MoEDecoder,
+    Policy,
+    Posterior,
+    Prior,
+    WorldModel,
+    kl_divergence,
+)
 
 
 def _grads_everywhere(module: torch.nn.Module) -> bool:
@@ -39,7 +46,7 @@ def test_decoder_blends_experts_by_the_gate(tiny_model):
         dec.gate[-1].bias.copy_(torch.tensor([50.0] + [0.0] * (tiny_model.experts - 1)))
         out = dec(x, z)
         h = torch.cat([x, z], -1)
-        for i, (w, b, ln) in enumerate(zip(dec.weights, dec.biases, dec.norms)):
+        for i, (w, b, ln) in enumerate(zip(dec.weights, dec.biases, dec.norms, strict=True)):
             h = ln(h) @ w[0] + b[0]
             if i < len(dec.weights) - 1:
                 h = torch.nn.functional.elu(h)
@@ -76,7 +83,8 @@ def test_policy_step_changes_only_the_policy(tiny_model, tiny_train, tasks):
     loss, track, kl = tr.policy_step()
     assert np.isfinite([loss, track, kl]).all()
     assert all(torch.equal(v, tr.world.state_dict()[k]) for k, v in wm0.items())
-    assert any(not torch.equal(a, b) for a, b in zip(p0, tr.policy.decoder.parameters()))
+    assert any(not torch.equal(a, b)
+               for a, b in zip(p0, tr.policy.decoder.parameters(), strict=True))
     assert all(p.requires_grad for p in tr.world.parameters())
 
 

@@ -39,9 +39,8 @@ def test_tiny_run_writes_checkpoint_logs_and_plot(trained):
 def test_checkpoint_tracks_a_short_clip_end_to_end(trained, short_clip):
     from freemotion.physics.scene import Scene
     from freemotion.tracking.base import TrackResult
-    from freemotion.tracking.registry import make_tracker
-
     from freemotion.tracking.metrics import FAIL_DISTANCE, tracking_metrics
+    from freemotion.tracking.registry import make_tracker
 
     out, _, ev = trained
     trk = make_tracker("controlvae", policy=out)
@@ -71,7 +70,7 @@ def test_resume_continues_from_the_saved_step(trained, tiny_model, tiny_train, t
     assert len(tr2.buffer) == len(tr.buffer)
     assert [len(h) for h in tr2.history] == [len(h) for h in tr.history]
     assert np.allclose(tr2.err_stats[0], tr.err_stats[0])
-    for a, b in zip(tr2.policy.parameters(), tr.policy.parameters()):
+    for a, b in zip(tr2.policy.parameters(), tr.policy.parameters(), strict=True):
         assert torch.equal(a, b.cpu())
     assert tr2.opt_policy.state_dict()["state"]  # optimiser moments restored
     log = tr2.iteration()

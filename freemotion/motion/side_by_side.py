@@ -3,9 +3,9 @@
 Each frame is two passes of one :class:`freemotion.render.Renderer` (built with the scene's
 :class:`~freemotion.body.mjcf.ModelParts`, so terrain and objects appear): the reference pose and
 the simulated pose, each seen by the same :class:`~freemotion.render.CameraState` following its
-own pelvis, concatenated horizontally. MP4 (H.264, yuv420p) through imageio-ffmpeg; a GIF next
-to the requested path when ffmpeg is missing or the path ends in ``.gif``. A tracked clip that
-ended early (a fall) holds its last frame.
+own pelvis, concatenated horizontally, written by :func:`freemotion.motion.video.write_frames`
+(MP4, or a GIF when ffmpeg is missing or the path ends in ``.gif``). A tracked clip that ended
+early (a fall) holds its last frame. ``freemotion track --video`` writes it.
 """
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ import numpy as np
 
 from freemotion.body.mjcf import ModelParts
 from freemotion.motion.clip import Clip
-from freemotion.motion.video import VideoError
+from freemotion.motion.video import VideoError, write_frames
 
 if TYPE_CHECKING:
     from freemotion.render import CameraState
@@ -56,37 +56,6 @@ def side_by_side_frames(reference: Clip, tracked: Clip, *, parts: ModelParts | N
             yield np.concatenate([left, gap, right], axis=1)
 
 
-def write_video(frames: Iterator[np.ndarray], path: str | Path, fps: float) -> Path:
-    """Write ``frames`` as MP4 (or GIF, see the module docstring); returns the path written."""
-    from freemotion.motion.video import ffmpeg_available
-
-    path = Path(path)
-    gif = path.suffix.lower() == ".gif" or not ffmpeg_available()
-    if gif:
-        path = path.with_suffix(".gif")
-    path.parent.mkdir(parents=True, exist_ok=True)
-    if gif:
-        from PIL import Image
-
-        images = [Image.fromarray(f) for f in frames]
-        if not images:
-            raise VideoError("no frames to write")
-        images[0].save(path, save_all=True, append_images=images[1:], loop=0,
-                       duration=max(1, round(1000.0 / fps)))
-        return path
-    import imageio.v2 as imageio
-
-    # Not ``with get_writer(...) as w``: imageio's stubs type ``__enter__`` as the base class.
-    writer = imageio.get_writer(str(path), format="FFMPEG", mode="I", fps=fps, codec="libx264",
-                                pixelformat="yuv420p", macro_block_size=1,
-                                ffmpeg_log_level="error")
-    with writer:
-        for f in frames:
-            h, wd = f.shape[:2]
-            writer.append_data(np.pad(f, ((0, h % 2), (0, wd % 2), (0, 0)), mode="edge"))
-    return path
-
-
 def export_side_by_side(reference: Clip, tracked: Clip, path: str | Path, *,
                         parts: ModelParts | None = None, width: int = DEFAULT_SIDE_PX,
                         height: int = DEFAULT_SIDE_PX, camera: CameraState | None = None,
@@ -103,4 +72,4 @@ def export_side_by_side(reference: Clip, tracked: Clip, path: str | Path, *,
             if on_frame is not None:
                 on_frame()
 
-    return write_video(counted(), path, float(reference.fps))
+    return write_frames(counted(), path, float(reference.fps))
