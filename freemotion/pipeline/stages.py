@@ -196,7 +196,13 @@ def track(ctx: StageContext, kinematic: Clip, scene: Scene, tracker: str,
                                                                 progress=windows)
         tracked = result.clip
         metrics = tracking_metrics(kinematic, tracked)
-        metrics.update(tracker=tracker, reason=result.reason, failed_frame=result.failed_frame,
+        # The run fails where the tracker gave up or, tracked to the end, where the posture
+        # first left its bounds; the reason is the tracker's or the metrics' own.
+        failed = next((f for f in (result.failed_frame, metrics["failed_frame"],
+                                   metrics["posture_failed_frame"]) if f is not None), None)
+        metrics.update(success=bool(result.success and metrics["success"]), tracker=tracker,
+                       reason=result.reason or metrics["failure"],
+                       failed_frame=None if result.success and metrics["success"] else failed,
                        wall_s_per_motion_s=result.wall_s_per_motion_s)
         tracked.meta.update(instruction=ctx.report.instruction, source=f"tracked:{tracker}")
         tracked.save(folder / TRACKED)

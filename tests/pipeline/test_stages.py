@@ -140,3 +140,50 @@ def test_another_tracker_on_resume_redoes_tracking_and_the_exports(copy):
     assert "motion_kinematic.npz" not in rewritten(before, copy)
     motion, kinematic = Clip.load(copy / "motion.npz"), Clip.load(copy / "motion_kinematic.npz")
     np.testing.assert_array_equal(motion.angles, kinematic.angles)
+
+
+class _Leaning:
+    """A registered tracker that plays the reference back with the whole body pitched forward
+    from frame ``START`` on: tracked to the end, and out of the posture bounds."""
+
+    name = "leaning"
+    START = 10
+    PITCH_DEG = 30.0
+
+    def track(self, clip, scene=None, *, progress=None):
+        from scipy.spatial.transform import Rotation
+
+        from freemotion.body.frames import quat_wxyz_to_xyzw, quat_xyzw_to_wxyz
+        from freemotion.tracking.base import TrackResult
+
+        quat = clip.root_quat.copy()
+        # A pitch about the world's lateral axis (MuJoCo: x forward, y left, z up).
+        tilt = Rotation.from_euler("y", self.PITCH_DEG, degrees=True)
+        late = Rotation.from_quat(quat_wxyz_to_xyzw(quat[self.START:]))
+        quat[self.START:] = quat_xyzw_to_wxyz((tilt * late).as_quat())
+        leaned = Clip(clip.fps, clip.root_pos.copy(), quat, clip.angles.copy())
+        return TrackResult(leaned, success=True, wall_s=0.1, motion_s=clip.duration)
+
+
+def test_a_clip_tracked_to_the_end_but_pitched_fails_where_the_posture_leaves_its_bounds(
+        tmp_path):
+    from freemotion.tracking.registry import TRACKERS, TrackerSpec, register_tracker
+
+    register_tracker(TrackerSpec("leaning", "pitched playback (test)", _Leaning))
+    try:
+        report, _ = run_stages(tmp_path / "run", resume=False, tracker="leaning",
+                               preview=False)
+    finally:
+        del TRACKERS["leaning"]
+    tr = report.tracking
+    assert tr is not None and tr.success is False
+    assert tr.extra["tracked_to_end"] is True and tr.extra["within_bounds"] is False
+    # The pelvis error jumps to 30° at the first pitched frame, over the 15° bound.
+    assert tr.failed_frame == _Leaning.START
+    assert tr.reason is not None and tr.reason.startswith("pelvis orientation error 30")
+    assert report.motion_source is MotionSource.TRACKING_FAILED
+    assert report.motion_source_text == (f"kinematic (tracking failed at frame {_Leaning.START}: "
+                                         f"{tr.reason})")
+    motion = Clip.load(tmp_path / "run" / "motion.npz")
+    kinematic = Clip.load(tmp_path / "run" / "motion_kinematic.npz")
+    np.testing.assert_array_equal(motion.root_quat, kinematic.root_quat)
