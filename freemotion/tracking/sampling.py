@@ -57,6 +57,8 @@ NOISE_SCALE: dict[str, float] = {
 }
 #: Joints (skeleton names) whose world positions the feet cost compares.
 FEET = ("left_ankle", "right_ankle", "left_toes", "right_toes")
+#: The trunk's axis for the torso cost: from the first joint to the second (the upper chest).
+TORSO_AXIS = ("upper_chest", "neck")
 
 
 def noise_scale() -> np.ndarray:
@@ -82,6 +84,11 @@ class CostWeights:
     feet: float = 1.0  # mean world error of the ankles and toes (m)
     com: float = 3.0  # |centre-of-mass position error| (m)
     com_vel: float = 0.5  # |centre-of-mass velocity error| (m/s)
+    # The posture terms keep the trunk upright where the body terms above let it stoop: on the
+    # builtin walk the tracked torso ended 36° off without them, 14° with them (docs/tracking.md).
+    torso: float = 0.5  # angle between the upper chest's axis (upper_chest → neck) and the
+    #                     reference's (rad)
+    head: float = 1.0  # |head's horizontal offset from the pelvis − the reference's| (m)
     fall: float = 10.0  # added per step when the mean body error exceeds 0.35 m
 
 
@@ -202,6 +209,8 @@ class _Planner:
         self.hinge = sim.layout.hinge_qpos.ravel()
         self.root = sim.layout.root_qpos
         self.feet = np.array([SKELETON.index[n] for n in FEET])
+        self.torso_axis = (SKELETON.index[TORSO_AXIS[0]], SKELETON.index[TORSO_AXIS[1]])
+        self.head = SKELETON.index["head"]
         self.std = cfg.noise * (noise_scale() if cfg.per_joint_noise else np.ones((23, 3)))
         self.offsets = (cfg.feedforward * feedforward_at_steps(ref) if cfg.feedforward
                         else None)
@@ -362,6 +371,15 @@ class _Planner:
              + wts.body_pos * d_world + wts.body_local * d_local + wts.root_pos * err[:, :, 0]
              + wts.root_height * dh + wts.root_rot * drot + wts.joints * dj + wts.root_vel * dv
              + wts.feet * err[:, :, self.feet].mean(-1) + wts.fall * (d_world > 0.35))
+        if wts.torso:
+            a, b = self.torso_axis
+            u, ur = pos[:, :, b] - pos[:, :, a], rpos[:, :, b] - rpos[:, :, a]
+            cross = np.linalg.norm(np.cross(u, ur), axis=-1)
+            c = c + wts.torso * np.arctan2(cross, np.sum(u * ur, axis=-1))
+        if wts.head:
+            h = self.head
+            off = (pos[:, :, h, :2] - pos[:, :, 0, :2]) - (rpos[:, :, h, :2] - rpos[:, :, 0, :2])
+            c = c + wts.head * np.linalg.norm(off, axis=-1)
         total = c.mean(axis=1)
         return np.where(np.isfinite(total), total, np.inf)
 
