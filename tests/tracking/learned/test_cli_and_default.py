@@ -1,5 +1,7 @@
 import json
+import math
 
+import pytest
 from typer.testing import CliRunner
 
 from freemotion.cli import app
@@ -59,7 +61,34 @@ def test_bench_controlvae_measures_any_tracker_on_the_same_runs(tmp_path):
     res = json.loads(r.stdout.strip().splitlines()[-1])
     assert res["tracker"] == "pd" and len(res["runs"]) == 4
     assert set(res["by_scene"]) == {"flat"} and set(res["by_source"]) == {"interpolated"}
-    assert 0.0 <= res["success_rate"] <= 1.0 and res["wall_s_per_motion_s"] > 0
+    # Plain PD holds the two standing clips and falls in the stepping and the squat (as
+    # tests/tracking/test_tracking.py finds for the stepping): half of the runs succeed.
+    success = {r["clip"]: r["success"] for r in res["runs"]}
+    assert success == {"standing": True, "weight_shift": True, "stepping_in_place": False,
+                       "squat": False}
+    assert all(r["failed_frame"] is not None and r["reason"] for r in res["runs"]
+               if not r["success"])
+    assert res["success_rate"] == res["by_scene"]["flat"]["success_rate"] == 0.5
+    assert res["by_source"]["interpolated"]["runs"] == 4
+    assert math.isfinite(res["mpjpe_mm"]) and math.isfinite(res["wall_s_per_motion_s"])
     r = CliRunner().invoke(app, args + ["--tracker", "nope"])
     assert r.exit_code != 0
     assert "unknown tracker 'nope'" in r.output and "sampling" in r.output
+
+
+@pytest.mark.parametrize("name", ["weight_shift", "squat"])
+def test_default_checkpoint_tracks_interpolated_clips_to_the_end_within_the_bounds(name):
+    # docs/tracking.md: the shipped student tracks interpolated keyframe clips (measured on
+    # this commit: weight shift 17 mm, squat 12 mm, both well inside the posture bounds).
+    from freemotion.physics.scene import Scene
+    from freemotion.tracking.metrics import measure_tracking
+    from freemotion.tracking.registry import make_tracker
+    from freemotion.tracking.synthetic import SYNTHETIC_CLIPS
+
+    clip = SYNTHETIC_CLIPS[name]()
+    res = make_tracker("controlvae").track(clip, Scene.flat())
+    assert res.success and res.clip.num_frames == clip.num_frames, res.reason
+    m = measure_tracking(clip, res.clip)
+    assert m.success, m.failure
+    assert m.mpjpe_mm < 30.0
+    assert res.info["checkpoint"].endswith("default.pt")
