@@ -57,6 +57,22 @@ class FreeMotionGroup(TyperGroup):
 
 app = typer.Typer(cls=FreeMotionGroup, add_completion=False, no_args_is_help=True,
                   help="FreeMotion: text to physically plausible humanoid motion.")
+
+
+def _print_version(value: bool) -> None:
+    if value:
+        from freemotion import __version__
+
+        typer.echo(__version__)
+        raise typer.Exit()
+
+
+@app.callback()
+def _main(
+    version: bool = typer.Option(False, "--version", callback=_print_version, is_eager=True,
+                                 help="Print the version and exit."),
+) -> None:
+    """FreeMotion: text to physically plausible humanoid motion."""
 #: ``freemotion bench …``: benchmarks that print JSON (see bench/README.md).
 bench_app = typer.Typer(no_args_is_help=True, help="Benchmarks (JSON on stdout).")
 #: ``freemotion eval …``: metrics of clips.

@@ -1,6 +1,7 @@
 """The whole pipeline through the Python API and the CLI, with the offline builtin planner."""
 
 import json
+import shutil
 
 import numpy as np
 import pytest
@@ -10,6 +11,7 @@ import freemotion
 from freemotion.api import OUTPUTS, PipelineError
 from freemotion.cli import app
 from freemotion.motion.clip import Clip
+from freemotion.tracking.metrics import tracking_metrics
 
 EXPECTED = ["keyframes.json", "transcript.jsonl", "images", "motion_kinematic.npz", "motion.npz",
             *OUTPUTS.values(), "report.json"]
@@ -17,8 +19,15 @@ EXPECTED = ["keyframes.json", "transcript.jsonl", "images", "motion_kinematic.np
 
 @pytest.fixture(scope="module")
 def waved(tmp_path_factory):
+    """One whole run, read by the tests and never changed (a test that writes takes a copy)."""
     out = tmp_path_factory.mktemp("run") / "wave"
     return freemotion.generate("a person waves", llm="builtin", out=out, tracker="sampling")
+
+
+@pytest.fixture
+def waved_copy(waved, tmp_path):
+    """This test's own copy of the finished run (modification times kept)."""
+    return shutil.copytree(waved.directory, tmp_path / "wave")
 
 
 def test_generate_writes_every_output(waved):
@@ -29,10 +38,21 @@ def test_generate_writes_every_output(waved):
                                      "viewer"}
     assert report["agents"]["model_calls"] > 0
     assert {"kinematic", "tracked"} <= set(report["plausibility"])
-    assert report["tracking"]["tracker"] == "sampling"
-    assert "mpjpe_mm" in report["tracking"]
+    # The sampling tracker follows the wave to the end, so motion.npz is the simulated clip and
+    # the report's metrics are those of the files.
+    tracking = report["tracking"]
+    assert tracking["tracker"] == "sampling" and tracking["success"] is True
+    assert tracking["failed_frame"] is None and tracking["reason"] == ""
+    assert report["motion_source"] == "tracked"
+    kinematic = Clip.load(waved.directory / "motion_kinematic.npz")
+    tracked = Clip.load(waved.directory / "motion_tracked.npz")
+    np.testing.assert_array_equal(Clip.load(waved.directory / "motion.npz").angles, tracked.angles)
+    assert tracking["frames_compared"] == tracked.num_frames == kinematic.num_frames
+    again = tracking_metrics(kinematic, tracked)
+    assert tracking["mpjpe_mm"] == pytest.approx(again["mpjpe_mm"])
+    assert tracking["mpjpe_mm"] < 50.0  # waving while standing: within a few centimetres
     hml = np.load(waved.directory / "motion_humanml3d.npy")
-    assert hml.shape[1:] == (22, 3) and hml.dtype == np.float32
+    assert hml.shape == (tracked.num_frames, 22, 3) and hml.dtype == np.float32
     assert waved.kinematic.fps == 20
     assert "<canvas" in (waved.directory / "viewer.html").read_text()
 
@@ -44,18 +64,22 @@ def test_load_reads_the_run_back(waved):
     assert again.motion.num_frames == Clip.load(waved.directory / "motion.npz").num_frames
 
 
-def test_resume_finished_run_asks_nothing(waved):
-    calls = json.loads((waved.directory / "report.json").read_text())["agents"]["model_calls"]
-    lines = (waved.directory / "transcript.jsonl").read_text().count("\n")
-    again = freemotion.generate("a person waves", llm="builtin", out=waved.directory,
+def test_resume_finished_run_asks_nothing(waved_copy):
+    calls = json.loads((waved_copy / "report.json").read_text())["agents"]["model_calls"]
+    lines = (waved_copy / "transcript.jsonl").read_text().count("\n")
+    tracked = (waved_copy / "motion_tracked.npz").stat().st_mtime_ns
+    again = freemotion.generate("a person waves", llm="builtin", out=waved_copy,
                                 tracker="sampling", resume=True, preview=False)
-    assert (waved.directory / "transcript.jsonl").read_text().count("\n") == lines
+    assert (waved_copy / "transcript.jsonl").read_text().count("\n") == lines
     assert again.report.model_calls == calls
+    assert (waved_copy / "motion_tracked.npz").stat().st_mtime_ns == tracked  # not tracked again
 
 
-def test_existing_folder_is_not_overwritten(waved):
+def test_existing_folder_is_not_overwritten(waved_copy):
+    before = {p: p.stat().st_mtime_ns for p in waved_copy.rglob("*")}
     with pytest.raises(PipelineError, match="already holds"):
-        freemotion.generate("a person waves", llm="builtin", out=waved.directory)
+        freemotion.generate("a person waves", llm="builtin", out=waved_copy)
+    assert {p: p.stat().st_mtime_ns for p in waved_copy.rglob("*")} == before
 
 
 def test_cli_generate_json_without_tracking(tmp_path):

@@ -33,6 +33,10 @@ if TYPE_CHECKING:  # physics knows nothing of motion: a clip only passes through
 
 #: Any |qvel| above this (m/s or rad/s) is treated as an exploded simulation.
 MAX_ABS_QVEL = 200.0
+#: A start pose that penetrates the support is lifted to this clearance above it (m).
+START_CLEARANCE = 0.002
+_LIFT_ITERATIONS = 8
+_SUPPORT_NORMAL_Z = 0.5  # cos 60°
 #: MuJoCo warnings that mean the state can no longer be trusted.
 _FATAL_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQPOS,
                    mujoco.mjtWarning.mjWARN_BADQVEL)
@@ -140,6 +144,9 @@ class Simulation:
         self.sensor_pos = np.array([self.model.sensor(f"pos_{n}").adr[0] for n in SKELETON.names])
         self.sensor_com = int(self.model.sensor(COM_SENSOR).adr[0])
         self.sensor_com_vel = int(self.model.sensor(COM_VEL_SENSOR).adr[0])
+        # The character's geoms: those of its skeleton bodies (the scene's are on other bodies).
+        own = np.isin(self.model.geom_bodyid, self.layout.body_ids)
+        self._body_geom_set = {int(g) for g in np.flatnonzero(own)}
 
     # --- state in ------------------------------------------------------------------------
     def reset(self, pose: Pose | None = None) -> None:
@@ -166,6 +173,32 @@ class Simulation:
             qb = self.qpos_of(clip.pose(j))
             qvel = clip_qvel(self.model, qa, qb, 1.0 / clip.fps) * (1 if j > frame else -1)
         self.set_pose(clip.pose(frame), qvel)
+
+    def ground_lift(self, clearance: float = START_CLEARANCE) -> float:
+        """How far (m) the character must rise so that none of its geoms sinks into a support
+        of the scene (floor, terrain, stones, a seat: a seated pose over a chair is measured
+        against the seat, its feet against the floor); 0 when nothing penetrates. Found with
+        MuJoCo's own collision detection at the current ``qpos``, which it leaves as it is.
+        """
+        m, d = self.model, self.data
+        z = self.layout.root_qpos + 2
+        z0 = float(d.qpos[z])
+        lift = 0.0
+        for _ in range(_LIFT_ITERATIONS):  # a rise can meet an overhang: look again
+            mujoco.mj_fwdPosition(m, d)
+            # Only support from below counts (a contact normal within 60° of vertical): a side
+            # overlap, an arm in a chair's backrest, is not undone by rising.
+            rise = max((-float(c.dist) / abs(float(c.frame[2])) for c in d.contact[:d.ncon]
+                        if c.dist < 0.0 and abs(float(c.frame[2])) >= _SUPPORT_NORMAL_Z
+                        and (c.geom1 in self._body_geom_set) != (c.geom2 in self._body_geom_set)),
+                       default=0.0)
+            if rise <= 0.0:
+                break
+            lift += rise + clearance
+            d.qpos[z] = z0 + lift
+        d.qpos[z] = z0
+        mujoco.mj_fwdPosition(m, d)
+        return lift
 
     def qpos_of(self, pose: Pose) -> np.ndarray:
         q = self.model.qpos0.copy()

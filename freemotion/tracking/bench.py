@@ -18,6 +18,7 @@ import os
 import time
 from collections.abc import Callable
 from dataclasses import asdict
+from pathlib import Path
 from typing import Any
 
 import mujoco
@@ -33,6 +34,20 @@ CMU_DIR = cmu_dir()
 #: CMU clips the tracking benchmark uses by default: walk, run, jump (any other file of CMU_DIR
 #: can be named with ``clips``, e.g. 143_18 sit down, 143_23 punching).
 CMU_CLIPS = ("02_02", "02_03", "02_04")
+#: Scene files of the clips recorded in a world (a chair to sit on), one per clip:
+#: ``<clip stem>.yaml``. A ``<stem>.scene.yaml`` beside a user's clip file takes precedence.
+CLIP_SCENES_DIR = Path(__file__).with_name("bench_scenes")
+
+
+def clip_scene(name: str, folder: str | Path | None = None) -> Scene | None:
+    """The world the clip ``name`` (a file stem) was recorded in, when it needs one:
+    ``<name>.scene.yaml`` in ``folder`` (beside the clip), else ``<name>.yaml`` in
+    :data:`CLIP_SCENES_DIR`; None for open flat ground."""
+    for path in ([Path(folder) / f"{name}.scene.yaml"] if folder is not None else []) + [
+            CLIP_SCENES_DIR / f"{name}.yaml"]:
+        if path.is_file():
+            return Scene.load(path)
+    return None
 
 
 def bench_sim(seconds: float = 5.0) -> dict:
@@ -126,7 +141,8 @@ def posture_summary(rows: list[dict]) -> dict:
 def bench_tracking(tracker_name: str = "sampling", clips: list[str] | None = None,
                    max_seconds: float | None = None, progress: Callable[[str], None] | None = None,
                    **tracker_options: Any) -> dict:
-    """Track every clip in a flat scene; per-clip and overall success (tracked to the end and
+    """Track every clip on flat ground (a CMU clip with a :func:`clip_scene` in its own scene);
+    per-clip and overall success (tracked to the end and
     within the posture bounds), MPJPE, posture errors, speed."""
     from freemotion.tracking.metrics import measure_tracking
     from freemotion.tracking.registry import make_tracker
@@ -139,10 +155,13 @@ def bench_tracking(tracker_name: str = "sampling", clips: list[str] | None = Non
         if progress:
             progress(name)
         cpu0 = time.process_time()
-        res = tracker.track(clip, Scene.flat())
+        scene = (clip_scene(name.removeprefix("cmu:"), CMU_DIR) if name.startswith("cmu:")
+                 else None) or Scene.flat()
+        res = tracker.track(clip, scene)
         cpu = time.process_time() - cpu0
         m = measure_tracking(clip, res.clip).to_dict()
-        rows.append({"clip": name, "success": bool(res.success and m["success"]),
+        rows.append({"clip": name, "scene": scene.type,
+                     "success": bool(res.success and m["success"]),
                      "mpjpe_mm": m["mpjpe_mm"], "mpjpe_local_mm": m["mpjpe_local_mm"],
                      "accel_error": m["accel_error"], "failed_frame": m["failed_frame"],
                      **{k: m[k] for k in POSTURE_KEYS},

@@ -21,15 +21,11 @@ import numpy as np
 from scipy.spatial.transform import Rotation, Slerp
 
 from freemotion.body.frames import quat_wxyz_to_xyzw, quat_xyzw_to_wxyz
-from freemotion.body.kinematics import lowest_geom_point
 from freemotion.motion.clip import Clip
 from freemotion.physics.scene import Scene
 from freemotion.physics.sim import Simulation, SimulationDiverged, clip_qvel, divergence_reason
 from freemotion.tracking.base import Progress, TrackResult
 from freemotion.tracking.metrics import FAIL_DISTANCE
-
-#: Lift the first frame by at least this much above the ground when it penetrates (m).
-START_CLEARANCE = 0.002
 
 
 def resample(clip: Clip, times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -102,12 +98,7 @@ class Reference:
         q = self.qpos[0].copy()
         d.qpos[:] = q
         mujoco.mj_kinematics(m, d)
-        body_geoms = np.flatnonzero(m.geom_bodyid > 0)
-        ids = np.array([g for g in body_geoms if m.geom_group[g] == 0])
-        low = lowest_geom_point(m, d, ids)
-        ground = float(self.scene.height(q[None, :2])[0])
-        lift = max(0.0, ground + START_CLEARANCE - low)
-        q[self.sim.layout.root_qpos + 2] += lift
+        q[self.sim.layout.root_qpos + 2] += self.sim.ground_lift()
         return q, self.qvel[0].copy()
 
 

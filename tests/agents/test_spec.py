@@ -27,7 +27,7 @@ def _paper_output() -> str:
     return tex[i:tex.index("\\\\", i)]
 
 
-@pytest.mark.skipif(not PAPER.exists(), reason="paper not available")
+@pytest.mark.shared("paper")
 def test_the_papers_designer_output_parses():
     spec = parse_designer_output(_paper_output())
     assert spec.interval_s == 0.5

@@ -26,13 +26,12 @@ def test_npz_round_trip_keeps_its_name_and_names_the_nameless(tmp_path):
     assert b.fps == 20.0 and b.num_frames == 5  # a .npz clip keeps its own frame rate
 
 
+@pytest.mark.shared("cmu")
 def test_bvh_is_imported_like_the_motion_package_does():
     from freemotion.motion.bvh import read_bvh
     from freemotion.motion.retarget import retarget
 
-    src = next((f for f in CMU_FILES if f.stem == "02_02"), None)
-    if src is None:
-        pytest.skip("the shared CMU clips are not available")
+    src = next(f for f in CMU_FILES if f.stem == "02_02")
     clip = load_clip(src)
     ref = retarget(read_bvh(src))
     assert clip.meta["name"] == "02_02" and clip.fps == 20.0

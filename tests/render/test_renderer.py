@@ -206,11 +206,24 @@ def test_bad_input_gives_clear_errors(renderer):
 
 
 def test_example_pictures_look_right(renderer, tmp_path_factory):
-    """Writes the example pictures for a human (or an MLLM) to look at."""
+    """Writes the example pictures for a human (or an MLLM) to look at, and checks what they
+    show: the picture rendered, both sides of the humanoid, the arms up where they are raised."""
     out = tmp_path_factory.mktemp("render_examples")
+    figures = {}
     for name, pose, labels in [("standing", Pose.standing(), None),
                                ("raised_arms_bent_knee", raised_arms_bent_knee(), True)]:
         png = renderer.render_png(pose, labels=labels)
         (out / f"{name}.png").write_bytes(png)
-        assert len(png) > 10_000
+        img = np.asarray(Image.open(out / f"{name}.png").convert("RGB"))
+        assert np.array_equal(img, renderer.render(pose, labels=labels)), name
+        assert masks.left_blue(img).sum() > 500 and masks.right_yellow(img).sum() > 500, name
+        figures[name] = np.nonzero(masks.left_blue(img) | masks.right_yellow(img))
     print(f"example pictures in {out}")
+    # Raised sideways, the arms reach far above the hanging arms' shoulders and widen the figure.
+    (sy, sx), (ry, rx) = figures["standing"], figures["raised_arms_bent_knee"]
+    assert ry.min() < sy.min() - 60
+    assert np.ptp(rx) > np.ptp(sx) + 30
+    # The labelled picture carries text where the unlabelled one of the same pose has none.
+    plain = renderer.render(raised_arms_bent_knee())
+    labelled = np.asarray(Image.open(out / "raised_arms_bent_knee.png").convert("RGB"))
+    assert (np.abs(labelled.astype(int) - plain).sum(-1) > 60).sum() > 1000

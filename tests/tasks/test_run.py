@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import shutil
 from pathlib import Path
 
 import pytest
@@ -17,15 +18,39 @@ from tests.llm.conftest import clean_env  # noqa: F401  (autouse fixture)
 SIZE = 32
 
 
+def task_cli(task: str, out: Path, *args: str) -> dict:
+    """``freemotion task TASK --json`` with the builtin planner and small pictures: the JSON it
+    prints, which is table.json's without the per-row details."""
+    result = CliRunner().invoke(app, ["task", task, "--llm", "builtin", "--out", str(out),
+                                      "--image-size", str(SIZE), "--json", *args])
+    assert result.exit_code == 0, result.output
+    printed = json.loads(result.stdout)
+    table = json.loads((out / "table.json").read_text())
+    assert {k: v for k, v in printed.items() if k != "rows"} == \
+        {k: v for k, v in table.items() if k != "rows"}
+    assert printed["rows"] == [{k: r[k] for k in ("name", "status", "reason", "evaluation")
+                                if k in r} for r in table["rows"]]
+    return printed
+
+
 @pytest.fixture(scope="module")
-def synthesis_dir(tmp_path_factory) -> Path:
-    out = tmp_path_factory.mktemp("synthesis")
-    run_task("synthesis", out=out, llm="builtin", cases="phone,ballet", tracker="none",
-             image_size=SIZE, progress=False)
-    return out
+def synthesis_run(tmp_path_factory) -> tuple[Path, dict]:
+    """A finished synthesis folder (through the CLI) and what the command printed; read only:
+    a test that writes into it takes its own copy (``synthesis_dir``)."""
+    out = tmp_path_factory.mktemp("synthesis") / "task"
+    return out, task_cli("synthesis", out, "--cases", "phone,ballet", "--tracker", "none")
 
 
-def test_synthesis_runs_the_catalogue_and_skips_the_rest(synthesis_dir):
+@pytest.fixture
+def synthesis_dir(synthesis_run, tmp_path) -> Path:
+    """This test's own copy of the finished synthesis folder (modification times kept)."""
+    return Path(shutil.copytree(synthesis_run[0], tmp_path / "synthesis"))
+
+
+def test_synthesis_runs_the_catalogue_and_skips_the_rest(synthesis_run):
+    synthesis_dir, printed = synthesis_run
+    assert [(r["name"], r["status"]) for r in printed["rows"]] == [
+        ("phone", "done"), ("olympic_ballet", "skipped")]
     data = json.loads((synthesis_dir / "table.json").read_text())
     rows = {r["name"]: r for r in data["rows"]}
     assert rows["phone"]["status"] == "done" and rows["phone"]["keyframes"] >= 2
@@ -60,9 +85,9 @@ def test_finished_cases_are_skipped_and_interrupted_ones_resumed(synthesis_dir, 
 
 
 def test_style_with_the_sampling_tracker(tmp_path):
-    data = run_task("style", out=tmp_path, llm="builtin", cases="stand_happy",
-                    tracker="sampling", image_size=SIZE, progress=False)
-    (row,) = data["rows"]
+    printed = task_cli("style", tmp_path, "--cases", "stand_happy", "--tracker", "sampling")
+    assert printed["tracker"] == "sampling" and printed["llm"] == "builtin"
+    (row,) = json.loads((tmp_path / "table.json").read_text())["rows"]
     assert row["status"] == "done" and row["tracker"] == "sampling"
     assert set(row["plausibility"]) == {"kinematic", "tracked"}
     assert {"penetration_mm", "float_mm", "skating_mm"} <= set(row["plausibility"]["tracked"])
@@ -84,9 +109,9 @@ def test_hsi_cli_json_reports_success_rate_and_contact_error(tmp_path):
 
 
 def test_stepping_stones_one_setting(tmp_path):
-    data = run_task("stepping-stones", out=tmp_path, llm="builtin", trials=1,
-                    cases="flat_phi0", distances="0.6", tracker="none", image_size=SIZE,
-                    progress=False)
+    data = task_cli("stepping-stones", tmp_path, "--trials", "1", "--cases", "flat_phi0",
+                    "--distances", "0.6", "--tracker", "none")
+    assert data["trials"] == 1
     s = data["settings"]["flat_phi0"]
     assert s["d_all"] == 0.6 and s["d_any"] == 0.6
     (row,) = data["rows"]
@@ -96,8 +121,7 @@ def test_stepping_stones_one_setting(tmp_path):
 
 
 def test_compare_writes_the_voting_page_with_both_videos(synthesis_dir, tmp_path):
-    import shutil
-
+    assert not list((synthesis_dir / "phone").glob("preview.*"))  # the task ran without
     other = tmp_path / "other"
     shutil.copytree(synthesis_dir, other)
     out = tmp_path / "cmp"
@@ -128,7 +152,7 @@ def test_a_folder_never_mixes_settings(synthesis_dir):
 def test_compare_can_embed_the_videos(synthesis_dir, tmp_path):
     from freemotion.tasks.compare import compare_runs
 
-    result = compare_runs(synthesis_dir, synthesis_dir, tmp_path, embed=True,
+    result = compare_runs(synthesis_dir, synthesis_dir, tmp_path / "cmp", embed=True,
                           side_by_side_videos=False)
     page = Path(result["page"]).read_text()
     assert page.count('src="data:') == 2 and 'src="videos/' not in page

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
+from freemotion.cli import app
 from freemotion.physics.scene import Scene
 from freemotion.tracking.metrics import FAIL_DISTANCE, tracking_metrics
 from freemotion.tracking.pd import PDTracker
@@ -65,36 +66,69 @@ def test_registry():
         make_tracker("nope")
 
 
-def test_track_cli_writes_all_outputs(tmp_path):
-    from freemotion.cli import app
+#: Pixels per side of each half of the tracking video: the figure's colours show at this size.
+VIDEO_PX = 64
+
+
+def _track_cli(src, out, *args):
+    res = CliRunner().invoke(app, ["track", str(src), "--video-size", str(VIDEO_PX), "--scene",
+                                   "flat", "--out", str(out), "--json", *args])
+    assert res.exit_code == 0, res.output
+    return json.loads((out / "metrics.json").read_text())
+
+
+def _assert_metrics_describe_the_files(metrics, ref, out, *, video: bool):
+    """metrics.json holds clip_metrics of the reference and of the motion.npz written beside
+    it (recomputed here from the files), the BVH holds that motion's frames, and the video
+    (when asked for) a frame per reference frame."""
+    from freemotion.motion.bvh import read_bvh
     from freemotion.motion.clip import Clip
+    from freemotion.tracking.metrics import clip_metrics
+    from tests.support.frames import figure_pixels, read_frames
+
+    tracked = Clip.load(out / "motion.npz")
+    again = clip_metrics(ref, tracked)
+    for key in ("success", "mpjpe_mm", "mpjpe_local_mm", "accel_error", "penetration_mm",
+                "float_mm", "skating_mm", "skating_ratio", "jitter", "failed_frame", "frames"):
+        assert metrics[key] == pytest.approx(again[key]), key
+    assert metrics["frames"] == tracked.num_frames
+    assert read_bvh(out / "motion.bvh").num_frames == tracked.num_frames
+    if not video:
+        assert metrics["video"] is None and not list(out.glob("tracking.*"))
+        return tracked
+    # MP4, or GIF where no MP4 encoder is found: the same checks either way. A frame per
+    # reference frame, the reference (left) beside the simulation (right), the humanoid in both.
+    assert metrics["video"] in ("tracking.mp4", "tracking.gif")
+    frames = read_frames(out / metrics["video"])
+    assert len(frames) == ref.num_frames and frames.shape[1] == VIDEO_PX
+    assert frames.shape[2] >= 2 * VIDEO_PX
+    for half in (frames[:, :, :VIDEO_PX], frames[:, :, -VIDEO_PX:]):
+        assert figure_pixels(half).min() >= 8, figure_pixels(half)
+    return tracked
+
+
+def test_track_cli_writes_all_outputs(tmp_path, clip):
     from freemotion.tracking.synthetic import standing
 
     src = tmp_path / "short.npz"
-    standing().slice(0, 8).save(src)
-    out = tmp_path / "run"
-    res = CliRunner().invoke(app, ["track", str(src), "--tracker", "sampling", "--samples", "4",
-                                   "--video-size", "32", "--scene", "flat", "--out", str(out),
-                                   "--json"])
-    assert res.exit_code == 0, res.output
-    metrics = json.loads((out / "metrics.json").read_text())
-    for key in ("success", "mpjpe_mm", "mpjpe_local_mm", "accel_error", "penetration_mm",
-                "float_mm", "skating_mm", "skating_ratio", "jitter"):
-        assert key in metrics, key
-    assert metrics["success"]
-    tracked = Clip.load(out / "motion.npz")
-    assert tracked.num_frames == 8
-    assert (out / "motion.bvh").read_text().startswith("HIERARCHY")
-    video = out / metrics["video"]
-    assert video.exists() and video.stat().st_size > 0
-    if video.suffix == ".mp4":
-        import imageio.v2 as imageio
-
-        reader = imageio.get_reader(str(video))
-        assert reader.count_frames() == 8
-        first = reader.get_data(0)
-        reader.close()
-        assert first.shape[1] >= 2 * first.shape[0]  # two halves side by side
+    ref = standing().slice(0, 8)
+    ref.save(src)
+    metrics = _track_cli(src, tmp_path / "run", "--tracker", "sampling", "--samples", "4")
+    tracked = _assert_metrics_describe_the_files(metrics, ref, tmp_path / "run", video=True)
+    # Standing still, the sampling tracker follows to the end, within a few centimetres.
+    assert metrics["success"] and metrics["tracker"] == "sampling" and metrics["reason"] == ""
+    assert tracked.num_frames == 8 and metrics["failed_frame"] is None
+    assert metrics["mpjpe_mm"] < 30.0
+    # Plain PD falls when stepping (test_plain_pd_falls_on_stepping): the file says so, where,
+    # and holds the motion up to the fall.
+    src = tmp_path / "stepping.npz"
+    clip.save(src)
+    metrics = _track_cli(src, tmp_path / "pd", "--tracker", "pd", "--no-video")
+    tracked = _assert_metrics_describe_the_files(metrics, clip, tmp_path / "pd", video=False)
+    assert not metrics["success"] and "mean body error" in metrics["reason"]
+    assert metrics["failed_frame"] is not None
+    assert tracked.num_frames == metrics["failed_frame"] + 1 < clip.num_frames
+    assert metrics["max_error_m"] > FAIL_DISTANCE
 
 
 def test_side_by_side_frames_show_both_clips():

@@ -86,9 +86,14 @@ def browser():
         yield b
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture
 def page(browser, page_path):
-    return open_viewer(browser, page_path)
+    """This test's own tab of the page: the mode, speed, camera and frame it changes go with
+    it (only Chromium is shared)."""
+    tab = open_viewer(browser, page_path)
+    yield tab
+    target = browser.call("Target.getTargetInfo", session=tab.session)["targetInfo"]["targetId"]
+    browser.call("Target.closeTarget", {"targetId": target})
 
 
 def test_loads_without_console_errors(browser, page):
@@ -125,7 +130,6 @@ def test_play_advances_the_frame_counter(page):
     frame = page.evaluate("viewer.state.frame")
     time.sleep(0.3)
     assert page.evaluate("viewer.state.frame") == frame
-    page.evaluate("viewer.setSpeed(1)")
 
 
 def test_keyframe_marker_jumps_and_shows_text_and_picture(page):
@@ -165,7 +169,6 @@ def test_speed_mode_and_orbit_controls(page):
                                                    "deltaX": 0, "deltaY": 300},
                       session=page.session)
     page.wait_for(f"viewer.state.cam.dist > {dist}")
-    page.evaluate("viewer.setMode('side'); viewer.setSpeed(1); viewer.resetCamera()")
 
 
 @pytest.mark.parametrize("renderer", ["webgl", "canvas2d"])

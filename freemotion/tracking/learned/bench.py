@@ -10,7 +10,9 @@ simulated second, and the training wall time of the checkpoint; ``runs`` lists e
 Clips: the CMU BVH files in ``cmu_dir`` (imported at 20 fps by the motion package) and the
 physics package's interpolated keyframe clips
 (:data:`freemotion.tracking.synthetic.SYNTHETIC_CLIPS`).
-Scenes: flat, and with ``terrain`` also rough terrain and stepping stones (default parameters).
+Scenes: flat, and with ``terrain`` also rough terrain and stepping stones (default parameters);
+a CMU clip recorded in a world (a chair: :func:`freemotion.tracking.bench.clip_scene`) runs in
+that world only.
 """
 
 from __future__ import annotations
@@ -60,7 +62,7 @@ def bench_tracking(tracker: str = "controlvae", *, policy: str | Path | None = N
     ``contact_agreement``, ``bounds``, ``wall_s_per_motion_s``, ``train_wall_s``,
     ``tracker``, ``checkpoint``, ``by_scene``, ``by_source``, ``runs``."""
     from freemotion.paths import cmu_dir as shared_cmu_dir
-    from freemotion.tracking.bench import POSTURE_KEYS, posture_summary
+    from freemotion.tracking.bench import POSTURE_KEYS, clip_scene, posture_summary
     from freemotion.tracking.metrics import measure_tracking
     from freemotion.tracking.registry import make_tracker
 
@@ -69,9 +71,11 @@ def bench_tracking(tracker: str = "controlvae", *, policy: str | Path | None = N
     scenes = [Scene.parse(s) for s in (BENCH_SCENES if terrain else BENCH_SCENES[:1])]
     runs = []
     wall = motion = 0.0
-    for source, clip in bench_clips(cmu_dir if cmu_dir is not None else shared_cmu_dir(),
-                                    max_clips):
-        for sc in scenes:
+    cmu = cmu_dir if cmu_dir is not None else shared_cmu_dir()
+    for source, clip in bench_clips(cmu, max_clips):
+        # A clip recorded in a world (a chair) runs in that world only.
+        own = clip_scene(clip.meta.get("name", ""), cmu) if source == "cmu" else None
+        for sc in [own] if own is not None else scenes:
             res = trk.track(clip, sc)
             m = measure_tracking(clip, res.clip).to_dict()
             wall += res.wall_s
@@ -92,7 +96,8 @@ def bench_tracking(tracker: str = "controlvae", *, policy: str | Path | None = N
         "bounds": posture_summary(runs)["bounds"],
         "train_wall_s": float(counters.get("train_wall_s", 0.0)),
         "train_env_steps": int(counters.get("env_steps", 0)),
-        "by_scene": {s.type: _summary([r for r in runs if r["scene"] == s.type]) for s in scenes},
+        "by_scene": {t: _summary([r for r in runs if r["scene"] == t])
+                     for t in dict.fromkeys(r["scene"] for r in runs)},
         "by_source": {src: _summary([r for r in runs if r["source"] == src])
                       for src in sorted({r["source"] for r in runs})},
         "runs": runs,

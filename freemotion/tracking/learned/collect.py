@@ -20,7 +20,6 @@ import mujoco
 import numpy as np
 import torch
 
-from freemotion.body.kinematics import lowest_geom_point
 from freemotion.body.pose import HINGE_HI, HINGE_LO
 from freemotion.physics.sim import Simulation, SimulationDiverged
 from freemotion.tracking.learned.config import ModelConfig
@@ -36,8 +35,6 @@ from freemotion.tracking.learned.networks import Policy
 
 ACT_LO = torch.as_tensor(HINGE_LO.reshape(-1), dtype=torch.float32)
 ACT_HI = torch.as_tensor(HINGE_HI.reshape(-1), dtype=torch.float32)
-#: Lift a start state out of the ground by at least this much (m) when it penetrates.
-START_CLEARANCE = 0.002
 
 
 def policy_inputs(state: torch.Tensor, hm: torch.Tensor, target: torch.Tensor,
@@ -99,15 +96,10 @@ def start_episode(sim: Simulation, task: Task, frame: int) -> tuple[np.ndarray, 
 
 def lift_out_of_ground(sim: Simulation) -> None:
     """Raise the character so that its lowest geom is just above the scene's ground."""
-    m, d = sim.model, sim.data
-    ids = np.array([g for g in np.flatnonzero(m.geom_bodyid > 0) if m.geom_group[g] == 0])
-    low = lowest_geom_point(m, d, ids)
-    root = sim.layout.root_qpos
-    ground = float(sim.scene.height(d.qpos[None, root:root + 2])[0]) if sim.scene else 0.0
-    lift = ground + START_CLEARANCE - low
+    lift = sim.ground_lift()
     if lift > 0:
-        d.qpos[root + 2] += lift
-        mujoco.mj_forward(m, d)
+        sim.data.qpos[sim.layout.root_qpos + 2] += lift
+        mujoco.mj_forward(sim.model, sim.data)
 
 
 @dataclass

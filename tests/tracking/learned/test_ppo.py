@@ -7,7 +7,11 @@ import pytest
 from typer.testing import CliRunner
 
 from freemotion.cli import app
+from freemotion.motion.clip import Clip
+from freemotion.physics.scene import Scene
 from freemotion.tracking.learned.ppo import PPO, RewardWeights, gae, tracking_reward
+from freemotion.tracking.metrics import tracking_metrics
+from freemotion.tracking.registry import make_tracker
 
 
 def test_gae_bootstraps_truncations_but_not_failures():
@@ -63,6 +67,16 @@ def test_tiny_ppo_run_checkpoints_resumes_and_rejects_a_broken_state(tmp_path, s
     r = CliRunner().invoke(app, ["track", str(clip), "--tracker", "controlvae", "--policy",
                                  str(out), "--out", str(tmp_path / "trk"), "--json"])
     assert r.exit_code == 0, r.output
+    # … this checkpoint: the command's motion is the one the tracker built from it gives, and
+    # metrics.json is that motion's verdict.
+    direct = make_tracker("controlvae", policy=out).track(short_clip, Scene.flat())
+    tracked = Clip.load(tmp_path / "trk" / "motion.npz")
+    np.testing.assert_array_equal(tracked.angles, direct.clip.angles)
+    np.testing.assert_array_equal(tracked.root_pos, direct.clip.root_pos)
+    metrics = json.loads((tmp_path / "trk" / "metrics.json").read_text())
+    assert metrics["tracker"] == "controlvae" and metrics["frames"] == tracked.num_frames
+    assert metrics["success"] == (direct.success
+                                  and tracking_metrics(short_clip, direct.clip)["success"])
     state.write_bytes(b"not a torch file")
     r = CliRunner().invoke(app, args + ["--max-iters", "3", "--resume"])
     assert r.exit_code != 0
