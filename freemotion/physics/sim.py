@@ -175,16 +175,19 @@ class Simulation:
         self.set_pose(clip.pose(frame), qvel)
 
     def ground_lift(self, clearance: float = START_CLEARANCE) -> float:
-        """How far (m) the character must rise so that none of its geoms sinks into a support
-        of the scene (floor, terrain, stones, a seat: a seated pose over a chair is measured
-        against the seat, its feet against the floor); 0 when nothing penetrates. Found with
-        MuJoCo's own collision detection at the current ``qpos``, which it leaves as it is.
-        """
+        """How far (m) the character must rise so that each of its geoms is at least
+        ``clearance`` above any support of the scene under it (floor, terrain, stones, a seat: a
+        seated pose over a chair is measured against the seat, its feet against the floor); 0
+        when it already is. Found with MuJoCo's own collision detection at the current ``qpos``,
+        which it leaves as it is."""
         m, d = self.model, self.data
         z = self.layout.root_qpos + 2
         z0 = float(d.qpos[z])
-        lift = 0.0
+        # Sink the body by the clearance and raise it until nothing penetrates: it then touches
+        # its support, and the clearance goes on top (a body already clear needs no lift).
+        offset = -clearance
         for _ in range(_LIFT_ITERATIONS):  # a rise can meet an overhang: look again
+            d.qpos[z] = z0 + offset
             mujoco.mj_fwdPosition(m, d)
             # Only support from below counts (a contact normal within 60° of vertical): a side
             # overlap, an arm in a chair's backrest, is not undone by rising.
@@ -194,11 +197,10 @@ class Simulation:
                        default=0.0)
             if rise <= 0.0:
                 break
-            lift += rise + clearance
-            d.qpos[z] = z0 + lift
+            offset += rise
         d.qpos[z] = z0
         mujoco.mj_fwdPosition(m, d)
-        return lift
+        return max(0.0, offset + clearance)
 
     def qpos_of(self, pose: Pose) -> np.ndarray:
         q = self.model.qpos0.copy()
