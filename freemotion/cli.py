@@ -172,15 +172,20 @@ def generate(
                 tracker_options=json.loads(tracker_options) if tracker_options else None,
                 progress=display.update)
     except Exception as e:  # every error type of the pipeline carries a message for the user
-        from freemotion.errors import user_error
+        from rich.markup import escape
+
+        from freemotion.errors import FreeMotionError, InputError, user_error
+        from freemotion.pipeline.run_folder import RunFolder
 
         message = user_error(e)
         if message is None:
             raise
-        console.print(f"[red]error:[/red] {message}")
-        if folder and Path(folder).exists():
-            console.print(f"What was finished is saved; continue with --resume {folder}")
-        raise typer.Exit(1) from None
+        console.print(f"[red]error:[/red] {escape(message)}")
+        # Resume helps a run that failed on its way, not a request that was wrong.
+        if (folder and not isinstance(e, InputError)
+                and RunFolder(Path(folder)).has_run()):
+            console.print(f"What was finished is saved; continue with --resume {escape(folder)}")
+        raise typer.Exit(e.exit_code if isinstance(e, FreeMotionError) else 1) from None
     if as_json:
         typer.echo(json.dumps(result.report.to_dict(), indent=2, default=float))
         return

@@ -11,6 +11,7 @@ import freemotion
 from freemotion.api import OUTPUTS, PipelineError
 from freemotion.cli import app
 from freemotion.motion.clip import Clip
+from freemotion.pipeline.run_folder import ResumeError
 from freemotion.tracking.metrics import tracking_metrics
 
 EXPECTED = ["keyframes.json", "transcript.jsonl", "images", "motion_kinematic.npz", "motion.npz",
@@ -98,3 +99,35 @@ def test_cli_generate_unknown_instruction_is_a_clear_error(tmp_path):
                                       "--out", str(tmp_path / "x"), "--tracker", "none"])
     assert result.exit_code == 1
     assert "catalogue" in result.output.lower() or "catalog" in result.output.lower()
+
+
+def test_resume_with_another_instruction_or_scene_is_refused_and_changes_nothing(waved_copy):
+    before = {p: p.stat().st_mtime_ns for p in waved_copy.rglob("*")}
+    with pytest.raises(ResumeError, match=r"another instruction: it was made for 'a person "
+                                          r"waves' .*report\.json.*not 'a person jumps'"):
+        freemotion.generate("a person jumps", llm="builtin", out=waved_copy, resume=True)
+    with pytest.raises(ResumeError, match="in another scene"):
+        freemotion.generate("a person waves", llm="builtin", out=waved_copy, resume=True,
+                            scene="terrain")
+    assert {p: p.stat().st_mtime_ns for p in waved_copy.rglob("*")} == before
+
+
+def test_resume_of_a_missing_or_empty_folder_is_refused(tmp_path):
+    with pytest.raises(ResumeError, match="does not exist"):
+        freemotion.generate("a person waves", llm="builtin", out=tmp_path / "nope", resume=True)
+    assert not (tmp_path / "nope").exists()
+    (tmp_path / "empty").mkdir()
+    with pytest.raises(ResumeError, match="holds no FreeMotion run"):
+        freemotion.generate("a person waves", llm="builtin", out=tmp_path / "empty",
+                            resume=True)
+    assert not any((tmp_path / "empty").iterdir())
+
+
+def test_cli_resume_refusal_is_a_usage_error_without_a_resume_hint(waved_copy):
+    result = CliRunner().invoke(app, ["generate", "a person [/bold] jumps", "--llm", "builtin",
+                                      "--resume", str(waved_copy)])
+    assert result.exit_code == 2, result.output
+    text = " ".join(result.output.split())
+    # The instruction's brackets are printed as typed (not read as rich markup).
+    assert "another instruction" in text and "'a person [/bold] jumps'" in text
+    assert "continue with --resume" not in text

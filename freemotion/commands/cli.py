@@ -6,6 +6,7 @@ import json
 from pathlib import Path
 
 import typer
+from rich.markup import escape
 
 from freemotion.body.skeleton import BODY_PART_ORDER
 
@@ -37,7 +38,7 @@ def register(app: typer.Typer, *, bench_app: typer.Typer, eval_app: typer.Typer)
             items = read_commands(commands, command or [])
             start = Pose.from_json(pose) if pose else Pose.standing()
         except (OSError, CommandError, PoseError) as e:
-            console.print(f"[red]error:[/red] {e}")
+            console.print(f"[red]error:[/red] {escape(str(e))}")
             raise typer.Exit(2) from None
         session = run_pose_session(items, out, start, labels=labels, size=size,
                                    log=console.print)

@@ -9,6 +9,7 @@ from pathlib import Path
 
 import typer
 from rich.console import Console
+from rich.markup import escape
 from rich.table import Table
 
 from freemotion.motion.io import ExportFormat
@@ -27,7 +28,7 @@ class Up(str, Enum):
 
 
 def _fail(message: str) -> None:
-    Console(stderr=True).print(f"[red]error:[/red] {message}")
+    Console(stderr=True).print(f"[red]error:[/red] {escape(str(message))}")
     raise typer.Exit(code=2)
 
 

@@ -81,16 +81,14 @@ def generate(
         the :class:`Result`; everything is also on disk in ``out``.
     """
     from freemotion.physics.scene import Scene
-    from freemotion.tracking.registry import TrackerError, resolve_tracker
+    from freemotion.tracking.registry import resolve_tracker
 
-    folder = RunFolder.open(out, resume=resume)
-    try:
-        tracker_name = resolve_tracker(tracker)
-    except TrackerError as e:
-        raise PipelineError(str(e)) from None
+    # The request is checked before the folder is touched.
+    tracker_name = resolve_tracker(tracker)  # a TrackerError (an InputError) when unknown
     scene_obj = Scene.parse(scene)
+    folder = RunFolder.open(out, resume=resume)
     parts = scene_obj.parts()
-    previous = folder.read_report() if resume else None
+    previous = folder.check_resume(text, scene_obj.to_dict()) if resume else None
     report = RunReport(text, scene_obj.to_dict(), tracker_name,
                        stages=dict(previous.stages) if previous is not None else {})
     ctx = stages.StageContext(folder, report, previous, resume, progress or ignore)

@@ -14,8 +14,9 @@ import time
 from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
-from freemotion.errors import FreeMotionError
+from freemotion.errors import FreeMotionError, InputError
 from freemotion.pipeline.report import RunReport
 
 #: The run folder's files, named once.
@@ -39,6 +40,11 @@ PREVIEW_GIF = "preview.gif"
 RUNNING = "running"
 
 
+class ResumeError(InputError):
+    """A run folder that cannot be resumed with this request (no run there, another instruction
+    or scene): a usage error, exit code 2."""
+
+
 class PipelineError(FreeMotionError, RuntimeError):
     """A stage of the pipeline that cannot run (bad tracker name, unreadable run folder)."""
 
@@ -52,13 +58,48 @@ class RunFolder:
     @classmethod
     def open(cls, out: str | Path | None, *, resume: bool) -> RunFolder:
         """The folder ``out`` (default ``runs/<timestamp>``), created. Without ``resume`` it
-        must be new or empty: nothing of another run is overwritten."""
+        must be new or empty: nothing of another run is overwritten; with ``resume`` it must
+        exist (:meth:`check_resume` then checks what it holds)."""
         path = Path(out) if out is not None else Path("runs") / time.strftime("%Y%m%d-%H%M%S")
+        if resume and not path.is_dir():
+            raise ResumeError(f"nothing to resume: {path} does not exist; drop --resume to "
+                              "start a new run")
         if path.exists() and any(path.iterdir()) and not resume:
             raise PipelineError(f"{path} already holds files; pass resume=True (--resume) to "
                                 "continue that run, or choose another folder")
         path.mkdir(parents=True, exist_ok=True)
         return cls(path)
+
+    def has_run(self) -> bool:
+        """True when the folder holds (part of) a run: its report or the agents' state."""
+        return self.exists(REPORT) or self.exists(STATE)
+
+    def check_resume(self, instruction: str, scene: dict[str, Any]) -> RunReport | None:
+        """Before resuming: the folder holds a run of this ``instruction`` in this ``scene``
+        (a :meth:`Scene.to_dict <freemotion.physics.scene.Scene.to_dict>`); returns its report
+        (None when only the agents' state was written). Raises :class:`ResumeError` naming what
+        differs, so that keyframes made for one request never serve another."""
+        if not self.has_run():
+            raise ResumeError(f"nothing to resume in {self.path}: it holds no FreeMotion run "
+                              f"({REPORT} or {STATE}); drop --resume to start a new run there")
+        report = self.read_report()
+        if report is not None:
+            was, where = report.instruction, self.path / REPORT
+        else:
+            try:
+                was = str(json.loads((self / STATE).read_text())["settings"]["instruction"])
+            except (OSError, ValueError, KeyError, TypeError) as e:
+                raise ResumeError(f"cannot resume {self.path}: {self / STATE} is unreadable "
+                                  f"({e})") from None
+            where = self / STATE
+        if was != instruction:
+            raise ResumeError(f"cannot resume {self.path} with another instruction: it was made "
+                              f"for {was!r} ({where}), not {instruction!r}; choose another "
+                              "folder for a new run")
+        if report is not None and report.scene and report.scene != scene:
+            raise ResumeError(f"cannot resume {self.path} in another scene: its keyframes were "
+                              f"made in {report.scene}, not {scene}; choose another folder")
+        return report
 
     def __truediv__(self, name: str) -> Path:
         return self.path / name

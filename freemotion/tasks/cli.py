@@ -6,6 +6,7 @@ import json
 from collections.abc import Callable
 
 import typer
+from rich.markup import escape
 
 from freemotion.tasks.cases import TASKS
 
@@ -51,7 +52,7 @@ def _task_command(task: str) -> Callable[..., None]:
             message = user_error(e)
             if message is None:
                 raise
-            console.print(f"[red]error:[/red] {message}")
+            console.print(f"[red]error:[/red] {escape(str(message))}")
             raise typer.Exit(1) from None
         if as_json:
             slim = {k: v for k, v in data.items() if k != "rows"}
@@ -105,7 +106,7 @@ def register(app: typer.Typer, *, bench_app: typer.Typer, eval_app: typer.Typer)
                                   seed=seed, embed=embed, progress=None if as_json else
                                   (lambda name: console.print(f"case {name}")))
         except (CompareError, OSError) as e:
-            console.print(f"[red]error:[/red] {e}")
+            console.print(f"[red]error:[/red] {escape(str(e))}")
             raise typer.Exit(1) from None
         if as_json:
             typer.echo(json.dumps(result, indent=2))
