@@ -18,7 +18,7 @@ from typing import Any
 import typer
 from typer.core import TyperGroup
 
-from freemotion.errors import FreeMotionError
+from freemotion.errors import FreeMotionError, RunError
 
 
 def error_line(e: BaseException) -> str:
@@ -53,6 +53,12 @@ class FreeMotionGroup(TyperGroup):
                 raise
             print_error(e)
             sys.exit(e.exit_code)
+        except OSError as e:  # a path the user gave cannot be read or written
+            if not standalone_mode:
+                raise
+            where = f": {e.filename}" if e.filename else ""
+            print_error(RunError(f"{e.strerror or e}{where}"))
+            sys.exit(RunError.exit_code)
 
 
 app = typer.Typer(cls=FreeMotionGroup, add_completion=False, no_args_is_help=True,

@@ -18,3 +18,25 @@ def test_version_prints_the_installed_version(args):
     assert result.stdout == f"{freemotion.__version__}\n"
     # The package's own number is the one pip installed (pyproject.toml's).
     assert freemotion.__version__ == version("freemotion")
+
+
+def test_an_unwritable_output_path_is_a_one_line_error(tmp_path):
+    from freemotion.tracking.synthetic import standing
+
+    clip = standing(0.5).save(tmp_path / "c.npz")
+    (tmp_path / "afile").write_text("a file where a folder should be")
+    for out in (tmp_path, tmp_path / "afile" / "x.bvh"):  # a folder; through a file
+        result = CliRunner().invoke(app, ["export", str(clip), "--format", "bvh", "--out",
+                                          str(out)])
+        assert result.exit_code == 1, result.output
+        lines = result.output.strip().splitlines()
+        assert len(lines) == 1 and lines[0].startswith("error: ") and str(tmp_path) in lines[0]
+
+
+def test_a_commands_file_that_is_not_utf8_is_a_one_line_usage_error(tmp_path):
+    bad = tmp_path / "commands.txt"
+    bad.write_bytes(b"\xff\xfe\x00not text")
+    result = CliRunner().invoke(app, ["pose", "--commands", str(bad), "--out",
+                                      str(tmp_path / "p")])
+    assert result.exit_code == 2, result.output
+    assert "is not UTF-8 text" in result.output and "Traceback" not in result.output

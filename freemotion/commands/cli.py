@@ -33,7 +33,7 @@ def register(app: typer.Typer, *, bench_app: typer.Typer, eval_app: typer.Typer)
         from freemotion.commands.errors import CommandError
         from freemotion.commands.session import read_commands, run_pose_session
 
-        console = Console(stderr=True)
+        console = Console(stderr=True, soft_wrap=True)
         try:
             items = read_commands(commands, command or [])
             start = Pose.from_json(pose) if pose else Pose.standing()

@@ -68,7 +68,13 @@ def read_commands(file: str | Path | None = None,
     """The commands of ``file`` (if given) followed by ``lines``
     (:func:`read_command_lines`). Raises ``OSError`` for an unreadable file and
     :class:`~freemotion.commands.errors.CommandError` for a malformed command line."""
-    from_file = Path(file).read_text().splitlines() if file else []
+    from_file: list[str] = []
+    if file:
+        try:
+            from_file = Path(file).read_text(encoding="utf-8").splitlines()
+        except UnicodeDecodeError as e:
+            raise CommandError(f"{file} is not UTF-8 text (byte {e.start}: {e.reason}); a "
+                               "commands file holds one command per line") from None
     return read_command_lines([*from_file, *lines])
 
 

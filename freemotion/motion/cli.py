@@ -28,7 +28,7 @@ class Up(str, Enum):
 
 
 def _fail(message: str) -> None:
-    Console(stderr=True).print(f"[red]error:[/red] {escape(str(message))}")
+    Console(stderr=True, soft_wrap=True).print(f"[red]error:[/red] {escape(str(message))}")
     raise typer.Exit(code=2)
 
 

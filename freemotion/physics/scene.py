@@ -66,6 +66,23 @@ class SceneError(InputError):
     """A scene that cannot be built or read; the message names the bad field and what is allowed."""
 
 
+#: Parameters that count things (stones, objects, terrain steps).
+_COUNTS = {"n_stones", "n_objects", "count"}
+
+
+def _check_finite(value: Any, where: str) -> None:
+    """Raise :class:`SceneError` for a NaN or infinite number anywhere in ``value`` (nested
+    mappings and lists), naming where it is."""
+    if isinstance(value, dict):
+        for k, v in value.items():
+            _check_finite(v, f"{where}.{k}")
+    elif isinstance(value, (list, tuple)):
+        for i, v in enumerate(value):
+            _check_finite(v, f"{where}[{i}]")
+    elif isinstance(value, (float, np.floating)) and not np.isfinite(value):
+        raise SceneError(f"{where} must be a finite number, got {value!r}")
+
+
 @dataclass
 class Scene:
     """An environment: ``type`` (one of :data:`SCENE_TYPES`), ``params`` and ``seed``."""
@@ -94,6 +111,12 @@ class Scene:
         if unknown:
             raise SceneError(f"{self.type} scene: unknown params {unknown}; "
                              f"allowed: {sorted(allowed)}")
+        _check_finite(self.params, f"{self.type} scene params")
+        for name in _COUNTS & set(self.params):
+            n = self.params[name]
+            if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
+                raise SceneError(f"{self.type} scene: {name} must be a whole number >= 1, "
+                                 f"got {n!r}")
         # Build now so that a bad value fails here, with the scene's name for it.
         _ = self.geometry
 

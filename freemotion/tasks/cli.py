@@ -41,7 +41,7 @@ def _task_command(task: str) -> Callable[..., None]:
         from freemotion.errors import user_error
         from freemotion.tasks.suite import TABLE_MD, run_task
 
-        console = Console(stderr=True)
+        console = Console(stderr=True, soft_wrap=True)
         folder = out or f"runs/task-{task}"
         try:
             data = run_task(task, out=folder, llm=llm, trials=trials, cases=cases,
@@ -98,7 +98,7 @@ def register(app: typer.Typer, *, bench_app: typer.Typer, eval_app: typer.Typer)
 
         from freemotion.tasks.compare import CompareError, compare_runs
 
-        console = Console(stderr=True)
+        console = Console(stderr=True, soft_wrap=True)
         target = out or str(Path(dir_a) / f"compare-{Path(dir_b).name}")
         try:
             result = compare_runs(dir_a, dir_b, target,

@@ -216,3 +216,15 @@ def test_scene_cli_file_is_loadable(tmp_path):
         r = CliRunner().invoke(app, ["scene", *args, "--out", str(tmp_path / "bad.json")])
         assert r.exit_code == 2 and match in r.output, r.output
         assert not (tmp_path / "bad.json").exists()
+
+
+@pytest.mark.parametrize("kind, params, message", [
+    ("terrain", {"amplitude": float("nan")}, r"params\.amplitude must be a finite number"),
+    ("stepping_stones", {"d": [0.6, float("inf")]}, r"params\.d\[1\] must be a finite number"),
+    ("stepping_stones", {"n_stones": -3}, "n_stones must be a whole number >= 1, got -3"),
+    ("objects", {"n_objects": 2.5}, "n_objects must be a whole number >= 1"),
+])
+def test_non_finite_numbers_and_bad_counts_are_refused_when_the_scene_is_made(kind, params,
+                                                                               message):
+    with pytest.raises(SceneError, match=message):
+        Scene(kind, params)

@@ -45,7 +45,7 @@ class DeviceName(str, Enum):
 
 
 def _fail(message: str) -> None:
-    Console(stderr=True).print(f"[red]error:[/red] {escape(str(message))}")
+    Console(stderr=True, soft_wrap=True).print(f"[red]error:[/red] {escape(str(message))}")
     raise typer.Exit(code=2)
 
 
@@ -149,7 +149,7 @@ def register(app: typer.Typer, *, bench_app: typer.Typer, eval_app: typer.Typer)
             eval_every=eval_every, keep_buffer=keep_buffer, export=export,
             export_best=export_best, method=method.value, seed=seed, threads=threads,
             command=tuple(sys.argv))
-        display = _TrainingDisplay(Console(stderr=True), minutes)
+        display = _TrainingDisplay(Console(stderr=True, soft_wrap=True), minutes)
         try:
             with display:
                 summary = run_training(opts, display)
