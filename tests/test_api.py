@@ -1,6 +1,7 @@
 """The whole pipeline through the Python API and the CLI, with the offline builtin planner."""
 
 import json
+import os
 import shutil
 
 import numpy as np
@@ -131,3 +132,34 @@ def test_cli_resume_refusal_is_a_usage_error_without_a_resume_hint(waved_copy):
     # The instruction's brackets are printed as typed (not read as rich markup).
     assert "another instruction" in text and "'a person [/bold] jumps'" in text
     assert "continue with --resume" not in text
+
+
+def test_a_folder_another_live_run_holds_is_refused_and_a_stale_lock_is_taken_over(waved_copy):
+    import subprocess
+    import sys
+
+    from freemotion.pipeline.run_folder import LOCK, FolderInUse
+
+    lock = waved_copy / LOCK
+    other = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"])
+    try:
+        lock.write_text(str(other.pid))
+        with pytest.raises(FolderInUse, match=f"in use by another FreeMotion run \\(pid "
+                                              f"{other.pid}"):
+            freemotion.generate("a person waves", llm="builtin", out=waved_copy, resume=True)
+        assert lock.read_text() == str(other.pid)  # the other run's lock is left alone
+    finally:
+        other.kill()
+        other.wait()
+    # Its process is gone: the lock is stale, the resume runs, holds the lock while it works
+    # and removes it at the end.
+    seen: list[str] = []
+
+    def watch(event):
+        if lock.exists():
+            seen.append(lock.read_text())
+
+    freemotion.generate("a person waves", llm="builtin", out=waved_copy, resume=True,
+                        progress=watch)
+    assert seen and set(seen) == {str(os.getpid())}
+    assert not lock.exists()

@@ -8,13 +8,16 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from freemotion.motion.clip import Clip
 from freemotion.pipeline import stages
 from freemotion.pipeline.report import RunReport
 from freemotion.pipeline.run_folder import KINEMATIC, TRACKED, TRACKING, PipelineError, RunFolder
 from freemotion.progress import Progress, ignore
+
+if TYPE_CHECKING:
+    from freemotion.physics.scene import Scene
 
 __all__ = ["generate", "load", "Result"]
 
@@ -87,6 +90,20 @@ def generate(
     tracker_name = resolve_tracker(tracker)  # a TrackerError (an InputError) when unknown
     scene_obj = Scene.parse(scene)
     folder = RunFolder.open(out, resume=resume)
+    with folder.locked():  # one run at a time in a folder
+        return _run(folder, text, scene_obj, tracker_name, resume=resume, llm=llm,
+                    max_keyframes=max_keyframes, commands_per_part=commands_per_part, seed=seed,
+                    temperature=temperature, ablation=ablation, task=task, fps=fps,
+                    no_cache=no_cache, preview=preview, policy=policy,
+                    tracker_options=tracker_options, progress=progress)
+
+
+def _run(folder: RunFolder, text: str, scene_obj: Scene, tracker_name: str, *, resume: bool,
+         llm: Any, max_keyframes: int | None, commands_per_part: int | None, seed: int | None,
+         temperature: float | None, ablation: str | None, task: str | None, fps: float,
+         no_cache: bool, preview: bool, policy: str | Path | None,
+         tracker_options: dict[str, Any] | None, progress: Progress | None) -> Result:
+    """:func:`generate`'s stages, in a checked and locked folder."""
     parts = scene_obj.parts()
     previous = folder.check_resume(text, scene_obj.to_dict()) if resume else None
     report = RunReport(text, scene_obj.to_dict(), tracker_name,

@@ -11,12 +11,13 @@ from __future__ import annotations
 import json
 import os
 import time
-from collections.abc import Iterable
+from collections.abc import Iterable, Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from freemotion.errors import FreeMotionError, InputError
+from freemotion.errors import FreeMotionError, InputError, RunError
 from freemotion.pipeline.report import RunReport
 
 #: The run folder's files, named once.
@@ -27,6 +28,8 @@ MOTION = "motion.npz"
 TRACKED = "motion_tracked.npz"
 TRACKING = "tracking.json"
 REPORT = "report.json"
+#: The lock file of a folder a run is working in (removed when it ends).
+LOCK = ".freemotion.lock"
 OUTPUTS = {
     "bvh": "motion.bvh",
     "humanml3d": "motion_humanml3d.npy",
@@ -40,9 +43,31 @@ PREVIEW_GIF = "preview.gif"
 RUNNING = "running"
 
 
+class FolderInUse(RunError):
+    """Another live process runs in this run folder (its lock file names the pid)."""
+
+
 class ResumeError(InputError):
     """A run folder that cannot be resumed with this request (no run there, another instruction
     or scene): a usage error, exit code 2."""
+
+
+def _lock_pid(path: Path) -> int | None:
+    try:
+        return int(path.read_text().strip())
+    except (OSError, ValueError):
+        return None
+
+
+def _alive(pid: int) -> bool:
+    """Whether a process ``pid`` runs (on this machine)."""
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # someone else's process
+        return True
+    return True
 
 
 class PipelineError(FreeMotionError, RuntimeError):
@@ -69,6 +94,32 @@ class RunFolder:
                                 "continue that run, or choose another folder")
         path.mkdir(parents=True, exist_ok=True)
         return cls(path)
+
+    @contextmanager
+    def locked(self) -> Iterator[None]:
+        """Hold the folder's lock file (:data:`LOCK`, with this process's pid) while the block
+        runs. Raises :class:`FolderInUse` while another live process holds it; a lock left by a
+        process that is gone (killed) is taken over."""
+        path = self / LOCK
+        for _ in range(2):
+            try:
+                fd = os.open(path, os.O_CREAT | os.O_EXCL | os.O_WRONLY)
+            except FileExistsError:
+                pid = _lock_pid(path)
+                if pid is not None and _alive(pid):
+                    raise FolderInUse(f"{self.path} is in use by another FreeMotion run (pid "
+                                      f"{pid}, {path}); wait for it to end or stop it") from None
+                path.unlink(missing_ok=True)  # stale: its process is gone
+                continue
+            with os.fdopen(fd, "w") as f:
+                f.write(str(os.getpid()))
+            break
+        else:
+            raise FolderInUse(f"{self.path}: could not take the lock {path}")
+        try:
+            yield
+        finally:
+            path.unlink(missing_ok=True)
 
     def has_run(self) -> bool:
         """True when the folder holds (part of) a run: its report or the agents' state."""
