@@ -117,18 +117,29 @@ class PoseSession:
         return sum(not s.ok for s in self.steps)
 
 
+#: The most commands one pose session applies: each writes a picture, and step files are
+#: numbered with two digits.
+MAX_POSE_COMMANDS = 99
+
+
 def run_pose_session(items: Sequence[PartCommandText], out: str | Path, start: Pose, *,
                      labels: bool = False, size: int = 512,
                      log: Callable[[str], Any] | None = None) -> PoseSession:
-    """Apply ``items`` to ``start``; write ``step_00.png`` (the start), ``step_NN.png`` and
-    ``step_NN.json`` (:meth:`PoseStep.to_dict`) per command and the final ``pose.json`` into
-    ``out``. Pictures are ``size`` × ``size`` pixels from the orbit camera (turned by the
+    """Apply ``items`` (at most :data:`MAX_POSE_COMMANDS`, else a
+    :class:`~freemotion.commands.errors.CommandError` before anything is written) to ``start``;
+    write ``step_00.png`` (the start), ``step_NN.png`` and ``step_NN.json``
+    (:meth:`PoseStep.to_dict`) per command into ``out``, and ``pose.json`` after every step (an
+    interrupted session keeps the pose it reached). Pictures are ``size`` × ``size`` pixels from the orbit camera (turned by the
     camera-rotation command), with joint names when ``labels``. ``log`` gets one line per step.
     A bad command is reported and skipped; nothing is lost."""
     from freemotion.commands.execute import Poser
     from freemotion.commands.parse import parse_command
     from freemotion.render import CameraState, Renderer, orbit
 
+    if len(items) > MAX_POSE_COMMANDS:
+        raise CommandError(f"{len(items)} commands; a pose session takes at most "
+                           f"{MAX_POSE_COMMANDS} (one picture each): split them into several "
+                           "sessions, each starting from the last pose.json (--pose)")
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     say = log or (lambda line: None)
@@ -152,10 +163,11 @@ def run_pose_session(items: Sequence[PartCommandText], out: str | Path, start: P
                 say(f"{n} {item.part}: {report.to_text()}")
                 step = PoseStep(n, item.part, item.text, True, picture(n), report=report)
             (out / f"step_{n:02d}.json").write_text(json.dumps(step.to_dict(), indent=2))
+            poser.pose.to_json(out / "pose.json")
             steps.append(step)
     poser.pose.to_json(out / "pose.json")
     return PoseSession(out, steps, poser.pose)
 
 
-__all__ = ["PartCommandText", "PoseSession", "PoseStep", "read_command_lines", "read_commands",
+__all__ = ["MAX_POSE_COMMANDS", "PartCommandText", "PoseSession", "PoseStep", "read_command_lines", "read_commands",
            "run_pose_session"]

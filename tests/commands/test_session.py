@@ -2,6 +2,7 @@
 
 import json
 
+import numpy as np
 import pytest
 
 from freemotion.body import Pose
@@ -66,3 +67,31 @@ def test_a_session_reports_each_step_and_skips_a_bad_command(tmp_path):
         "step_00.png", "step_01.png", "step_02.png"]
     assert Pose.from_json(tmp_path / "s" / "pose.json").root_quat == pytest.approx(
         session.pose.root_quat)
+
+
+def test_the_pose_is_written_after_every_step_so_an_interruption_keeps_it(tmp_path):
+    items = [PartCommandText("left_leg",
+                             "command1, selected joint left_knee, movement [0, 0.1, 0]"),
+             PartCommandText("right_leg",
+                             "command1, selected joint right_knee, movement [0, 0.1, 0]")]
+    out = tmp_path / "s"
+    seen: list[Pose | None] = []
+
+    def log(line: str) -> None:  # told before step N's files: pose.json is step N-1's pose
+        seen.append(Pose.from_json(out / "pose.json") if (out / "pose.json").exists() else None)
+
+    session = run_pose_session(items, out, Pose.standing(), size=32, log=log)
+    assert seen[0] is None and seen[1] is not None and all(s.ok for s in session.steps)
+    # After the first command the saved pose is the left knee's move: not the start, not the end.
+    assert not np.allclose(seen[1].angles, Pose.standing().angles)
+    assert not np.allclose(seen[1].angles, session.pose.angles)
+    np.testing.assert_allclose(Pose.from_json(out / "pose.json").angles, session.pose.angles)
+
+
+def test_a_session_takes_at_most_the_documented_number_of_commands(tmp_path):
+    from freemotion.commands.session import MAX_POSE_COMMANDS
+
+    items = [PartCommandText("pelvis", "command3, rotate_degree 1")] * (MAX_POSE_COMMANDS + 1)
+    with pytest.raises(CommandError, match=f"at most {MAX_POSE_COMMANDS}"):
+        run_pose_session(items, tmp_path / "s", Pose.standing(), size=32)
+    assert not (tmp_path / "s").exists()
