@@ -129,8 +129,9 @@ def run_pose_session(items: Sequence[PartCommandText], out: str | Path, start: P
     :class:`~freemotion.commands.errors.CommandError` before anything is written) to ``start``;
     write ``step_00.png`` (the start), ``step_NN.png`` and ``step_NN.json``
     (:meth:`PoseStep.to_dict`) per command into ``out``, and ``pose.json`` after every step (an
-    interrupted session keeps the pose it reached). Pictures are ``size`` × ``size`` pixels from the orbit camera (turned by the
-    camera-rotation command), with joint names when ``labels``. ``log`` gets one line per step.
+    interrupted session keeps the pose it reached). Pictures are ``size`` × ``size`` pixels
+    from the orbit camera (turned by the camera-rotation command), with joint names when
+    ``labels``. ``log`` gets one line per step.
     A bad command is reported and skipped; nothing is lost."""
     from freemotion.commands.execute import Poser
     from freemotion.commands.parse import parse_command
@@ -169,5 +170,5 @@ def run_pose_session(items: Sequence[PartCommandText], out: str | Path, start: P
     return PoseSession(out, steps, poser.pose)
 
 
-__all__ = ["MAX_POSE_COMMANDS", "PartCommandText", "PoseSession", "PoseStep", "read_command_lines", "read_commands",
-           "run_pose_session"]
+__all__ = ["MAX_POSE_COMMANDS", "PartCommandText", "PoseSession", "PoseStep",
+           "read_command_lines", "read_commands", "run_pose_session"]

@@ -27,6 +27,14 @@ class Up(str, Enum):
     z = "z"
 
 
+class FirstFrame(str, Enum):
+    """What ``import`` does with a T-pose reference line in frame 1."""
+
+    auto = "auto"  # drop it when it is one (retarget.has_tpose_line)
+    drop = "drop"
+    keep = "keep"
+
+
 def _fail(message: str) -> None:
     Console(stderr=True, soft_wrap=True).print(f"[red]error:[/red] {escape(str(message))}")
     raise typer.Exit(code=2)
@@ -45,14 +53,18 @@ def register(app: typer.Typer, *, bench_app: typer.Typer, eval_app: typer.Typer)
                                          "placement and heading (no grounding, no turn to +X)."),
         name_map: str | None = typer.Option(None, "--map", help="Joint-name map (default: "
                                             "detect): cmu, cmu131, mixamo, lafan, freemotion."),
+        first_frame: FirstFrame = typer.Option(
+            FirstFrame.auto, "--first-frame", help="Frame 1 as a T-pose reference line: drop "
+            "it when it is one (auto), always drop it, or keep it."),
         as_json: bool = typer.Option(False, "--json", help="Print a JSON summary."),
     ) -> None:
         """Import a BVH file onto our skeleton and save it as a clip."""
         from freemotion.motion.io import ClipReadError, import_bvh
 
         try:
+            drop = {FirstFrame.auto: None, FirstFrame.drop: True, FirstFrame.keep: False}
             clip = import_bvh(file, scale=scale, up=up.value, fps=fps, keep_global=keep_global,
-                              name_map=name_map)
+                              name_map=name_map, drop_tpose=drop[first_frame])
         except ClipReadError as e:
             _fail(str(e))
         clip.save(out)

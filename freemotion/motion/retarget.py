@@ -63,6 +63,13 @@ LEVEL_MAX_TILT_DEG = 5.0
 #: A first frame is a T-pose reference line when its root rotation is zero and at most this
 #: fraction of the other rotation channels is non-zero.
 TPOSE_NONZERO_FRACTION = 0.2
+#: … and when it stands apart from the motion: some rotation channel jumps by more than this
+#: (degrees) into frame 2, and by more than TPOSE_JUMP_RATIO times the motion's own largest
+#: frame-to-frame steps (their 99th percentile). CMU's reference lines jump 80–160° where their
+#: motions step under 26°; a clip that starts from a standing pose (our own exports) steps a few
+#: degrees.
+TPOSE_JUMP_DEG = 30.0
+TPOSE_JUMP_RATIO = 3.0
 
 
 #: A source foot bone counts as "standing flat" in the zero pose when the sine of its pitch is
@@ -164,7 +171,8 @@ def detect_map(bvh: Bvh, name: str | None = None) -> tuple[NameMap, dict[str, in
 
 def has_tpose_line(bvh: Bvh) -> bool:
     """True when frame 1 is a reference T-pose line (as in the CMU cgspeed files): zero root
-    rotation, few non-zero rotation channels, and a second frame that is not like that."""
+    rotation, few non-zero rotation channels, a second frame that is not like that, and a jump
+    into it that the motion itself never makes (:data:`TPOSE_JUMP_DEG`)."""
     if bvh.num_frames < 2:
         return False
     root = bvh.joints[0]
@@ -177,7 +185,12 @@ def has_tpose_line(bvh: Bvh) -> bool:
         return False
     nz0 = np.count_nonzero(bvh.motion[0, other])
     nz1 = np.count_nonzero(bvh.motion[1, other])
-    return bool(nz0 <= TPOSE_NONZERO_FRACTION * len(other) and nz1 > nz0)
+    if not (nz0 <= TPOSE_NONZERO_FRACTION * len(other) and nz1 > nz0):
+        return False
+    jump = float(np.abs(bvh.motion[1, rot_cols] - bvh.motion[0, rot_cols]).max())
+    steps = np.abs(np.diff(bvh.motion[1:, rot_cols], axis=0)).max(axis=1)
+    own = float(np.percentile(steps, 99)) if len(steps) else 0.0
+    return jump > max(TPOSE_JUMP_DEG, TPOSE_JUMP_RATIO * own)
 
 
 def _unit(v: np.ndarray) -> np.ndarray | None:

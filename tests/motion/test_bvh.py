@@ -204,3 +204,38 @@ def test_z_up_file_imports_like_y_up(cmu_clips):
     assert back.meta["up"] == "z"
     np.testing.assert_allclose(back.angles, clip.angles, atol=1e-6)
     np.testing.assert_allclose(back.root_pos, clip.root_pos, atol=1e-3)
+
+
+def _from_standing():
+    """A clip that starts in the standing rest pose (as the builtin planner's do) and bends."""
+    bent = Pose.standing()
+    bent.angles = np.clip(np.full_like(bent.angles, 0.3), HINGE_LO, HINGE_HI)
+    return interpolate_keyframes([Pose.standing(), bent], [1.0])
+
+
+def test_our_export_of_a_clip_that_starts_standing_keeps_its_first_frame(tmp_path):
+    from freemotion.motion.retarget import has_tpose_line
+
+    clip = _from_standing()
+    path = export_bvh(clip, tmp_path / "s.bvh")
+    # Its first line is the rest pose, but the motion flows on from it: not a reference line.
+    assert not has_tpose_line(read_bvh(path))
+    back = retarget(read_bvh(path), keep_global=True, fps=None)
+    assert back.num_frames == clip.num_frames and not back.meta["dropped_tpose_line"]
+    np.testing.assert_allclose(back.angles, clip.angles, atol=1e-4)
+
+
+@pytest.mark.parametrize("first_frame, dropped", [("auto", 0), ("drop", 1), ("keep", 0)])
+def test_import_first_frame_option(tmp_path, first_frame, dropped):
+    from typer.testing import CliRunner
+
+    from freemotion.cli import app
+    from freemotion.motion.clip import Clip
+
+    clip = _from_standing()
+    path = export_bvh(clip, tmp_path / "s.bvh")
+    out = tmp_path / f"{first_frame}.npz"
+    result = CliRunner().invoke(app, ["import", str(path), "--out", str(out), "--fps", "20",
+                                      "--first-frame", first_frame])
+    assert result.exit_code == 0, result.output
+    assert Clip.load(out).num_frames == clip.num_frames - dropped
