@@ -114,10 +114,14 @@ def sdk_completion(text: str, response: object, *, model: str, usage_keys: tuple
                    latency_s: float, attempts: int, stop_reason: object) -> Completion:
     """The :class:`Completion` of an SDK ``response`` object: the model it names (else
     ``model``) and the token counts under its ``usage`` (``usage_keys``: the provider's names
-    for the input and output counts)."""
+    for the input and output counts). The text is :func:`~freemotion.llm.redact.redact`-ed:
+    an answer that echoes a key (a proxy that puts the request's Authorization header into its
+    text) must not carry it into transcripts, caches and reports."""
+    from .redact import redact
+
     usage = getattr(response, "usage", None)
     return Completion(
-        text=text,
+        text=redact(text),
         model=str(getattr(response, "model", None) or model),
         input_tokens=int_or_none(getattr(usage, usage_keys[0], None)),
         output_tokens=int_or_none(getattr(usage, usage_keys[1], None)),

@@ -110,3 +110,20 @@ def test_redact(monkeypatch):
     )
     assert redact(text) == "a *** b *** c *** d Authorization: Bearer *** e *** f short"
     assert redact("nothing secret here: ollama, sk-") == "nothing secret here: ollama, sk-"
+
+
+@pytest.mark.parametrize("spec", ["openai:m", "anthropic:m"])
+def test_a_successful_answer_echoing_the_key_is_stored_without_it(llm_server, monkeypatch,
+                                                                 tmp_path, spec):
+    env = "ANTHROPIC_API_KEY" if spec.startswith("anthropic") else "OPENAI_API_KEY"
+    monkeypatch.setenv(env, FAKE_API_KEY)
+    llm_server.script(lambda request: f"your header was Bearer {request.api_key}; key "
+                                      f"{request.api_key}; the pose is fine")
+    model = create_model(spec, config=llm_server.llm_config(spec, cache=True,
+                                                             cache_dir=tmp_path / "c"))
+    answer = model.complete(ASK, P)
+    assert llm_server.requests[0].api_key == FAKE_API_KEY  # it was sent and echoed ...
+    assert FAKE_API_KEY not in answer.text and "SECRET123" not in answer.text  # ... not kept
+    assert answer.text.endswith("the pose is fine") and "***" in answer.text
+    files = [p for p in (tmp_path / "c").rglob("*") if p.is_file()]
+    assert files and all(FAKE_API_KEY not in p.read_text() for p in files)
