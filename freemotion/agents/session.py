@@ -278,8 +278,13 @@ def generate_keyframes(text: str, *, llm: ChatModel | str | None = None, out_dir
     if resume:
         if not store.exists(files.STATE):
             raise SessionError(f"{out_dir} has no {files.STATE} to resume from")
-        state = store.read(files.STATE)
-        settings = KeyframeSettings.from_dict(state["settings"])
+        try:
+            state = store.read(files.STATE)
+            settings = KeyframeSettings.from_dict(state["settings"])
+        except (ValueError, KeyError, TypeError) as e:
+            raise SessionError(f"cannot resume: {store.dir / files.STATE} is damaged ({e}); "
+                               "the run cannot continue from it; start a new run in another "
+                               "folder") from None
     else:
         if store.exists(files.STATE):
             raise SessionError(f"{out_dir} already holds a run; resume it (--resume) or choose "

@@ -204,3 +204,14 @@ def test_request_messages_helper_matches_the_prompt(llm_server, tmp_path, planne
     generate_keyframes("stand", llm=_model(llm_server, "anthropic:c"), out_dir=tmp_path,
                        image_size=SIZE, max_keyframes=1, commands_per_part=1)
     assert "human motion animation designer" in request_messages(llm_server.requests[0])[0].text
+
+
+@pytest.mark.parametrize("damage", ["{not json", '{"no": "settings"}'])
+def test_resume_from_a_damaged_state_names_the_file(tmp_path, damage):
+    from freemotion.agents.session import SessionError
+
+    (tmp_path / "state.json").write_text(damage)
+    with pytest.raises(SessionError, match=r"cannot resume: .*state\.json is damaged"):
+        generate_keyframes("a person waves", llm="builtin", out_dir=tmp_path, image_size=SIZE,
+                           resume=True)
+    assert (tmp_path / "state.json").read_text() == damage  # left as it was
