@@ -57,9 +57,9 @@ LAYERS: dict[str, tuple[str, ...]] = {
     "api": ("pipeline", "tasks", "batch"),
     "cli": ("api",),
 }
-#: Layers every layer may import: the exception root, where shared files live, and the progress
-#: events (plain data; the display that reads them is in pipeline).
-BASE: tuple[str, ...] = ("errors", "paths", "progress")
+#: Layers every layer may import: the exception root, where shared files live, the progress
+#: events (plain data; the display that reads them is in pipeline) and atomic file writes.
+BASE: tuple[str, ...] = ("errors", "paths", "progress", "atomic")
 
 
 @dataclass(frozen=True)

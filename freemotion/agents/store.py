@@ -18,10 +18,10 @@ from __future__ import annotations
 
 import hashlib
 import json
-import os
-import tempfile
 from pathlib import Path
 from typing import Any
+
+from freemotion.atomic import write_bytes, write_text
 
 TRANSCRIPT = "transcript.jsonl"
 STATE = "state.json"
@@ -33,32 +33,14 @@ PROMPTS = "prompts"
 
 
 def write_json_atomic(path: Path, data: Any, *, indent: int | None = 1) -> None:
-    """Write ``data`` as JSON to ``path`` via a temporary file in the same folder.
-
-    The rename is atomic, so a killed process leaves the old or the new file, never half of
-    one. (No fsync: that would guard against power loss, at ~5 ms a file.)"""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            json.dump(data, f, indent=indent, ensure_ascii=False,
-                      separators=None if indent else (",", ":"))
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    """Write ``data`` as JSON to ``path`` atomically (:mod:`freemotion.atomic`)."""
+    write_text(path, json.dumps(data, indent=indent, ensure_ascii=False,
+                                separators=None if indent else (",", ":")))
 
 
 def write_bytes_atomic(path: Path, data: bytes) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    """Write ``data`` to ``path`` atomically (:mod:`freemotion.atomic`)."""
+    write_bytes(path, data)
 
 
 def read_jsonl(path: Path) -> list[dict[str, Any]]:
@@ -111,10 +93,8 @@ class RunStore:
         """Keep the first ``lines`` records; return the ones removed (the unfinished step)."""
         records = read_jsonl(self.transcript_path)
         kept, removed = records[:lines], records[lines:]
-        tmp = self.transcript_path.with_suffix(".jsonl.tmp")
-        tmp.write_text("".join(json.dumps(r, ensure_ascii=False, separators=(",", ":")) + "\n"
-                               for r in kept), encoding="utf-8")
-        os.replace(tmp, self.transcript_path)
+        write_text(self.transcript_path, "".join(
+            json.dumps(r, ensure_ascii=False, separators=(",", ":")) + "\n" for r in kept))
         self._lines = len(kept)
         return removed
 

@@ -27,6 +27,7 @@ from pathlib import Path
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from freemotion.atomic import write_text
 from freemotion.errors import InputError
 
 ROTATION_CHANNELS = ("Xrotation", "Yrotation", "Zrotation")
@@ -354,7 +355,4 @@ def format_bvh(bvh: Bvh, decimals: int = 6) -> str:
 
 
 def write_bvh(bvh: Bvh, path: str | Path, decimals: int = 6) -> Path:
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(format_bvh(bvh, decimals))
-    return path
+    return write_text(path, format_bvh(bvh, decimals))

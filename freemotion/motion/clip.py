@@ -31,6 +31,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from freemotion.atomic import atomic_path
 from freemotion.body.pose import Pose
 from freemotion.body.skeleton import SKELETON
 from freemotion.errors import InputError
@@ -117,8 +118,7 @@ class Clip:
     # --- files --------------------------------------------------------------------------
     def save(self, path: str | Path) -> Path:
         path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        with open(path, "wb") as f:
+        with atomic_path(path) as tmp, open(tmp, "wb") as f:
             np.savez(f, format=np.array(CLIP_FORMAT), fps=np.array(float(self.fps)),
                      root_pos=self.root_pos, root_quat=self.root_quat, angles=self.angles,
                      joint_names=np.array(SKELETON.names), joint_pos=self.joint_positions(),

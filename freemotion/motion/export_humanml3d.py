@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
+from freemotion.atomic import atomic_path
 from freemotion.body.frames import mj_to_agent
 from freemotion.motion.clip import Clip
 from freemotion.motion.interpolate import resample
@@ -29,7 +30,6 @@ def humanml3d_joints(clip: Clip) -> np.ndarray:
 
 def export_humanml3d(clip: Clip, path: str | Path) -> Path:
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with open(path, "wb") as f:
+    with atomic_path(path) as tmp, open(tmp, "wb") as f:
         np.save(f, humanml3d_joints(clip))
     return path

@@ -28,6 +28,7 @@ from pathlib import Path
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from freemotion.atomic import atomic_path
 from freemotion.body.frames import mj_to_agent
 from freemotion.body.skeleton import SKELETON
 from freemotion.motion.clip import Clip
@@ -56,7 +57,6 @@ def smpl_params(clip: Clip) -> dict[str, np.ndarray]:
 
 def export_smpl(clip: Clip, path: str | Path) -> Path:
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with open(path, "wb") as f:
+    with atomic_path(path) as tmp, open(tmp, "wb") as f:
         np.savez(f, **smpl_params(clip))  # type: ignore[arg-type]  # mypy maps ** onto allow_pickle
     return path

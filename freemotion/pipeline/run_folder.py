@@ -17,6 +17,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from freemotion.atomic import write_text
 from freemotion.errors import FreeMotionError, InputError, RunError
 from freemotion.pipeline.report import RunReport
 
@@ -203,8 +204,4 @@ class RunFolder:
 
     def write_report(self, report: RunReport) -> Path:
         """Write ``report.json`` (atomically: a reader never sees half a file)."""
-        path = self / REPORT
-        tmp = path.with_suffix(".json.tmp")
-        tmp.write_text(json.dumps(report.to_dict(), indent=2, default=float))
-        os.replace(tmp, path)
-        return path
+        return write_text(self / REPORT, json.dumps(report.to_dict(), indent=2, default=float))

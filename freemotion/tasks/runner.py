@@ -15,7 +15,6 @@ then :func:`freemotion.generate` resumes from them).
 from __future__ import annotations
 
 import json
-import os
 import time
 import traceback
 import warnings
@@ -25,6 +24,7 @@ from pathlib import Path
 from types import TracebackType
 from typing import TYPE_CHECKING, Any
 
+from freemotion.atomic import write_text
 from freemotion.tasks.cases import Case
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -67,9 +67,7 @@ def resolve_llm(llm: str | None) -> tuple[str, bool]:
 
 
 def _write_json(path: Path, data: Any) -> None:
-    tmp = path.with_suffix(path.suffix + ".tmp")
-    tmp.write_text(json.dumps(data, indent=2, default=float))
-    os.replace(tmp, path)
+    write_text(path, json.dumps(data, indent=2, default=float))
 
 
 def read_row(folder: Path) -> dict | None:
