@@ -25,6 +25,8 @@ key                shape / dtype    meaning
 from __future__ import annotations
 
 import json
+import zipfile
+import zlib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -141,7 +143,8 @@ class Clip:
                 return cls(float(z["fps"]), z["root_pos"], z["root_quat"], z["angles"], meta)
         except ClipError:
             raise
-        except (OSError, ValueError, KeyError, json.JSONDecodeError) as e:
+        # A damaged file fails in the zip, zlib or npy layer: each is one message here.
+        except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile, zlib.error) as e:
             raise ClipError(f"{path}: cannot read clip: {e}") from None
 
 
