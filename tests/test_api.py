@@ -11,6 +11,7 @@ from typer.testing import CliRunner
 import freemotion
 from freemotion.api import OUTPUTS, PipelineError
 from freemotion.cli import app
+from freemotion.errors import FreeMotionError
 from freemotion.motion.clip import Clip
 from freemotion.pipeline.run_folder import ResumeError
 from freemotion.tracking.metrics import tracking_metrics
@@ -163,3 +164,26 @@ def test_a_folder_another_live_run_holds_is_refused_and_a_stale_lock_is_taken_ov
                         progress=watch)
     assert seen and set(seen) == {str(os.getpid())}
     assert not lock.exists()
+
+
+@pytest.mark.parametrize("text, llm, message", [
+    ("", "builtin", "the instruction is empty"),
+    ("a person waves", "nope:x", "unknown LLM backend 'nope'"),
+])
+def test_a_request_refused_before_any_work_leaves_no_folder(tmp_path, text, llm, message):
+    with pytest.raises(FreeMotionError, match=message) as info:
+        freemotion.generate(text, llm=llm, out=tmp_path / "run", tracker="none")
+    assert info.value.exit_code == 2
+    assert not (tmp_path / "run").exists()
+    # A folder the user made is kept, even empty.
+    (tmp_path / "mine").mkdir()
+    with pytest.raises(FreeMotionError, match=message):
+        freemotion.generate(text, llm=llm, out=tmp_path / "mine", tracker="none")
+    assert (tmp_path / "mine").is_dir()
+
+
+def test_out_naming_a_file_is_a_usage_error(tmp_path):
+    (tmp_path / "afile").write_text("mine")
+    with pytest.raises(FreeMotionError, match="is a file; a run needs a folder") as info:
+        freemotion.generate("a person waves", llm="builtin", out=tmp_path / "afile")
+    assert info.value.exit_code == 2 and (tmp_path / "afile").read_text() == "mine"

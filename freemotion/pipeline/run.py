@@ -89,13 +89,21 @@ def generate(
     # The request is checked before the folder is touched.
     tracker_name = resolve_tracker(tracker)  # a TrackerError (an InputError) when unknown
     scene_obj = Scene.parse(scene)
+    fresh = out is None or not Path(out).exists()  # this run makes the folder
     folder = RunFolder.open(out, resume=resume)
-    with folder.locked():  # one run at a time in a folder
-        return _run(folder, text, scene_obj, tracker_name, resume=resume, llm=llm,
-                    max_keyframes=max_keyframes, commands_per_part=commands_per_part, seed=seed,
-                    temperature=temperature, ablation=ablation, task=task, fps=fps,
-                    no_cache=no_cache, preview=preview, policy=policy,
-                    tracker_options=tracker_options, progress=progress)
+    try:
+        with folder.locked():  # one run at a time in a folder
+            return _run(folder, text, scene_obj, tracker_name, resume=resume, llm=llm,
+                        max_keyframes=max_keyframes, commands_per_part=commands_per_part,
+                        seed=seed, temperature=temperature, ablation=ablation, task=task,
+                        fps=fps, no_cache=no_cache, preview=preview, policy=policy,
+                        tracker_options=tracker_options, progress=progress)
+    except BaseException:
+        # A request refused before anything was written (an empty instruction, an unknown
+        # model, a missing key) leaves no empty run folder behind.
+        if fresh:
+            folder.remove_if_empty()
+        raise
 
 
 def _run(folder: RunFolder, text: str, scene_obj: Scene, tracker_name: str, *, resume: bool,

@@ -48,6 +48,10 @@ class FolderInUse(RunError):
     """Another live process runs in this run folder (its lock file names the pid)."""
 
 
+class RunFolderError(InputError):
+    """A run folder that cannot be used (``--out`` names a file)."""
+
+
 class ResumeError(InputError):
     """A run folder that cannot be resumed with this request (no run there, another instruction
     or scene): a usage error, exit code 2."""
@@ -87,6 +91,8 @@ class RunFolder:
         must be new or empty: nothing of another run is overwritten; with ``resume`` it must
         exist (:meth:`check_resume` then checks what it holds)."""
         path = Path(out) if out is not None else Path("runs") / time.strftime("%Y%m%d-%H%M%S")
+        if path.exists() and not path.is_dir():
+            raise RunFolderError(f"{path} is a file; a run needs a folder (--out DIR)")
         if resume and not path.is_dir():
             raise ResumeError(f"nothing to resume: {path} does not exist; drop --resume to "
                               "start a new run")
@@ -121,6 +127,13 @@ class RunFolder:
             yield
         finally:
             path.unlink(missing_ok=True)
+
+    def remove_if_empty(self) -> None:
+        """Remove the folder (and its empty subfolders) when it holds no file."""
+        if self.path.is_dir() and not any(p.is_file() for p in self.path.rglob("*")):
+            for p in sorted(self.path.rglob("*"), reverse=True):
+                p.rmdir()
+            self.path.rmdir()
 
     def has_run(self) -> bool:
         """True when the folder holds (part of) a run: its report or the agents' state."""
