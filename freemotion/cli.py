@@ -181,14 +181,14 @@ def generate(
         from rich.markup import escape
 
         from freemotion.errors import FreeMotionError, InputError, user_error
-        from freemotion.pipeline.run_folder import RunFolder
+        from freemotion.pipeline.run_folder import FolderInUse, RunFolder
 
         message = user_error(e)
         if message is None:
             raise
         console.print(f"[red]error:[/red] {escape(message)}")
         # Resume helps a run that failed on its way, not a request that was wrong.
-        if (folder and not isinstance(e, InputError)
+        if (folder and not isinstance(e, (InputError, FolderInUse))
                 and RunFolder(Path(folder)).has_run()):
             console.print(f"What was finished is saved; continue with --resume {escape(folder)}")
         raise typer.Exit(e.exit_code if isinstance(e, FreeMotionError) else 1) from None
