@@ -109,3 +109,18 @@ def test_an_empty_file_is_a_one_line_error(tmp_path, name):
     result = CliRunner().invoke(app, args)
     assert result.exit_code == 2
     _check(result, tmp_path / "o.npz")
+
+
+def test_a_clip_whose_zip_entries_claim_encryption_is_a_one_line_error(tmp_path):
+    # Found by the fuzz profile: one flipped flag bit makes zipfile raise RuntimeError.
+    data = bytearray(_npz_bytes(tmp_path))
+    at = data.find(b"PK\x01\x02")
+    while at >= 0:  # every central-directory entry: general-purpose flag bit 0 (encrypted)
+        data[at + 8] |= 1
+        at = data.find(b"PK\x01\x02", at + 4)
+    src = tmp_path / "enc.npz"
+    src.write_bytes(bytes(data))
+    result = CliRunner().invoke(app, ["eval", "plausibility", str(src)])
+    assert result.exit_code == 2
+    _check(result, None)
+    assert "cannot read clip" in result.output

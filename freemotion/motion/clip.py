@@ -144,7 +144,8 @@ class Clip:
         except ClipError:
             raise
         # A damaged file fails in the zip, zlib or npy layer: each is one message here.
-        except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile, zlib.error) as e:
+        except (OSError, ValueError, KeyError, EOFError, RuntimeError, NotImplementedError,
+                zipfile.BadZipFile, zlib.error) as e:  # zipfile: RuntimeError for 'encrypted'
             raise ClipError(f"{path}: cannot read clip: {e}") from None
 
 
