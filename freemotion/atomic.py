@@ -9,6 +9,7 @@ user's umask applies); no fsync, which guards against power loss, not against a 
 
 from __future__ import annotations
 
+import errno
 import os
 import uuid
 from collections.abc import Iterator
@@ -23,12 +24,17 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
     """A temporary path beside ``path`` for the block to write; renamed onto ``path`` when the
     block ends without an error, removed when it raises. The folder is created."""
     target = Path(path)
+    if target.is_dir():  # say so now, naming the target, not the temporary file
+        raise IsADirectoryError(errno.EISDIR, os.strerror(errno.EISDIR), str(target))
     target.parent.mkdir(parents=True, exist_ok=True)
     tmp = target.with_name(f".{target.stem}.{os.getpid()}.{uuid.uuid4().hex[:8]}.tmp"
                            f"{target.suffix}")
     try:
         yield tmp
-        os.replace(tmp, target)
+        try:
+            os.replace(tmp, target)
+        except OSError as e:  # the message names the file the user asked for
+            raise OSError(e.errno, e.strerror, str(target)) from None
     except BaseException:
         tmp.unlink(missing_ok=True)
         raise

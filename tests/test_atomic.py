@@ -40,3 +40,11 @@ def test_a_clip_that_cannot_be_saved_leaves_the_saved_one(tmp_path):
         bad.save(path)
     assert Clip.load(path).num_frames == clip.num_frames
     assert sorted(p.name for p in tmp_path.iterdir()) == ["c.npz"]
+
+
+def test_writing_onto_a_folder_names_the_folder_and_leaves_nothing(tmp_path):
+    (tmp_path / "d").mkdir()
+    with pytest.raises(IsADirectoryError) as info:
+        write_text(tmp_path / "d", "x")
+    assert info.value.filename == str(tmp_path / "d")
+    assert [p.name for p in tmp_path.iterdir()] == ["d"] and not any((tmp_path / "d").iterdir())
