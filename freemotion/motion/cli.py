@@ -9,7 +9,6 @@ from pathlib import Path
 
 import typer
 from rich.console import Console
-from rich.markup import escape
 from rich.table import Table
 
 from freemotion.motion.io import ExportFormat
@@ -35,11 +34,6 @@ class FirstFrame(str, Enum):
     keep = "keep"
 
 
-def _fail(message: str) -> None:
-    Console(stderr=True, soft_wrap=True).print(f"[red]error:[/red] {escape(str(message))}")
-    raise typer.Exit(code=2)
-
-
 def register(app: typer.Typer, *, bench_app: typer.Typer, eval_app: typer.Typer) -> None:
     @app.command("import")
     def import_cmd(
@@ -59,14 +53,11 @@ def register(app: typer.Typer, *, bench_app: typer.Typer, eval_app: typer.Typer)
         as_json: bool = typer.Option(False, "--json", help="Print a JSON summary."),
     ) -> None:
         """Import a BVH file onto our skeleton and save it as a clip."""
-        from freemotion.motion.io import ClipReadError, import_bvh
+        from freemotion.motion.io import import_bvh
 
-        try:
-            drop = {FirstFrame.auto: None, FirstFrame.drop: True, FirstFrame.keep: False}
-            clip = import_bvh(file, scale=scale, up=up.value, fps=fps, keep_global=keep_global,
-                              name_map=name_map, drop_tpose=drop[first_frame])
-        except ClipReadError as e:
-            _fail(str(e))
+        drop = {FirstFrame.auto: None, FirstFrame.drop: True, FirstFrame.keep: False}
+        clip = import_bvh(file, scale=scale, up=up.value, fps=fps, keep_global=keep_global,
+                          name_map=name_map, drop_tpose=drop[first_frame])
         clip.save(out)
         summary = {"out": str(out), "frames": clip.num_frames, "fps": clip.fps,
                    "duration_s": clip.duration, **clip.meta}
@@ -89,12 +80,9 @@ def register(app: typer.Typer, *, bench_app: typer.Typer, eval_app: typer.Typer)
         max_frames: int | None = typer.Option(None, help="Video: only the first frames."),
     ) -> None:
         """Export a clip as BVH, HumanML3D joints, SMPL-style npz or a video."""
-        from freemotion.motion.io import ClipReadError, export_clip, load_clip
+        from freemotion.motion.io import export_clip, load_clip
 
-        try:
-            clip = load_clip(clip_path)
-        except ClipReadError as e:
-            _fail(str(e))
+        clip = load_clip(clip_path)
         written = export_clip(clip, fmt, out, names=names.value, fps=fps, width=width,
                               height=height, max_frames=max_frames)
         Console().print(f"wrote {written}")
@@ -105,13 +93,10 @@ def register(app: typer.Typer, *, bench_app: typer.Typer, eval_app: typer.Typer)
         as_json: bool = typer.Option(False, "--json", help="Print one JSON object."),
     ) -> None:
         """Ground penetration, floating, foot skating, jitter (docs/metrics.md)."""
-        from freemotion.motion.io import ClipReadError, load_clip
+        from freemotion.motion.io import load_clip
         from freemotion.motion.metrics import plausibility
 
-        try:
-            result = plausibility(load_clip(clip_path))
-        except ClipReadError as e:
-            _fail(str(e))
+        result = plausibility(load_clip(clip_path))
         if as_json:
             typer.echo(json.dumps(result))
             return

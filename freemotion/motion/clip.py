@@ -112,7 +112,7 @@ class Clip:
     def joint_positions(self) -> np.ndarray:
         """(T, 24, 3) joint positions, MuJoCo world frame (metres); computed once by MuJoCo FK."""
         if self._joint_pos is None:
-            km = _shared_kinematics()
+            km = shared_kinematics()
             self._joint_pos = np.stack([km.joint_positions(self.pose(i))
                                         for i in range(self.num_frames)])
         return self._joint_pos
@@ -152,7 +152,9 @@ class Clip:
 _KM: KinematicModel | None = None  # built on first use: it loads MuJoCo
 
 
-def _shared_kinematics() -> KinematicModel:
+def shared_kinematics() -> KinematicModel:
+    """The process's one :class:`~freemotion.body.kinematics.KinematicModel` (built on first
+    use; forward kinematics of clips and their metrics share it)."""
     global _KM
     if _KM is None:
         from freemotion.body.kinematics import KinematicModel

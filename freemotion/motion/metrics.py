@@ -23,10 +23,10 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from freemotion.body.mjcf import rest_layout
-from freemotion.motion.clip import Clip
+from freemotion.motion.clip import Clip, shared_kinematics
 
 if TYPE_CHECKING:
-    from freemotion.body.kinematics import KinematicModel
+    pass
 
 #: Frame rate the metrics are computed at (the product's rate).
 METRIC_FPS = 20.0
@@ -40,21 +40,9 @@ GMD_SPEED_M_S = 0.5
 FOOT_POINTS = ("left_ankle", "left_toes", "right_ankle", "right_toes")
 TOE_JOINTS = ("left_toes", "right_toes")
 
-_KM: KinematicModel | None = None  # built on first use: it loads MuJoCo
-
-
-def _kinematics() -> KinematicModel:
-    global _KM
-    if _KM is None:
-        from freemotion.body.kinematics import KinematicModel
-
-        _KM = KinematicModel()
-    return _KM
-
-
 def lowest_points(clip: Clip) -> np.ndarray:
     """(T,) lowest world z (m) of the humanoid's geometry in each frame (MuJoCo FK)."""
-    km = _kinematics()
+    km = shared_kinematics()
     return np.array([km.lowest_point(clip.pose(i)) for i in range(clip.num_frames)])
 
 

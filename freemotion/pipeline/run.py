@@ -8,16 +8,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 from freemotion.motion.clip import Clip
 from freemotion.pipeline import stages
 from freemotion.pipeline.report import RunReport
 from freemotion.pipeline.run_folder import KINEMATIC, TRACKED, TRACKING, PipelineError, RunFolder
 from freemotion.progress import Progress, ignore
-
-if TYPE_CHECKING:
-    from freemotion.physics.scene import Scene
 
 __all__ = ["generate", "load", "Result"]
 
@@ -93,45 +90,33 @@ def generate(
     folder = RunFolder.open(out, resume=resume)
     try:
         with folder.locked():  # one run at a time in a folder
-            return _run(folder, text, scene_obj, tracker_name, resume=resume, llm=llm,
-                        max_keyframes=max_keyframes, commands_per_part=commands_per_part,
-                        seed=seed, temperature=temperature, ablation=ablation, task=task,
-                        fps=fps, no_cache=no_cache, preview=preview, policy=policy,
-                        tracker_options=tracker_options, progress=progress)
+            parts = scene_obj.parts()
+            previous = folder.check_resume(text, scene_obj.to_dict()) if resume else None
+            report = RunReport(text, scene_obj.to_dict(), tracker_name,
+                               stages=dict(previous.stages) if previous is not None else {})
+            ctx = stages.StageContext(folder, report, previous, resume, progress or ignore)
+            options = dict(tracker_options or {})
+            if tracker_name == "controlvae" and policy:
+                options["policy"] = policy
+
+            request = stages.KeyframeRequest(
+                text, llm=llm, max_keyframes=max_keyframes, commands_per_part=commands_per_part,
+                seed=seed, temperature=temperature, ablation=ablation, task=task,
+                no_cache=no_cache)
+            run = stages.keyframes(ctx, request, parts)
+            kinematic = stages.interpolate(ctx, run, fps)
+            tracked = stages.track(ctx, kinematic, scene_obj, tracker_name, options)
+            paths = stages.export(ctx, kinematic, tracked)
+            paths.update(stages.view(ctx, run, kinematic, tracked, parts, preview=preview))
+            report.outputs = {k: p.name for k, p in paths.items()}
+            paths["report"] = folder.write_report(report)
+            return Result(folder.path, text, kinematic, tracked, report, paths)
     except BaseException:
         # A request refused before anything was written (an empty instruction, an unknown
         # model, a missing key) leaves no empty run folder behind.
         if fresh:
             folder.remove_if_empty()
         raise
-
-
-def _run(folder: RunFolder, text: str, scene_obj: Scene, tracker_name: str, *, resume: bool,
-         llm: Any, max_keyframes: int | None, commands_per_part: int | None, seed: int | None,
-         temperature: float | None, ablation: str | None, task: str | None, fps: float,
-         no_cache: bool, preview: bool, policy: str | Path | None,
-         tracker_options: dict[str, Any] | None, progress: Progress | None) -> Result:
-    """:func:`generate`'s stages, in a checked and locked folder."""
-    parts = scene_obj.parts()
-    previous = folder.check_resume(text, scene_obj.to_dict()) if resume else None
-    report = RunReport(text, scene_obj.to_dict(), tracker_name,
-                       stages=dict(previous.stages) if previous is not None else {})
-    ctx = stages.StageContext(folder, report, previous, resume, progress or ignore)
-    options = dict(tracker_options or {})
-    if tracker_name == "controlvae" and policy:
-        options["policy"] = policy
-
-    run = stages.keyframes(ctx, stages.KeyframeRequest(
-        text, llm=llm, max_keyframes=max_keyframes, commands_per_part=commands_per_part,
-        seed=seed, temperature=temperature, ablation=ablation, task=task, no_cache=no_cache),
-        parts)
-    kinematic = stages.interpolate(ctx, run, fps)
-    tracked = stages.track(ctx, kinematic, scene_obj, tracker_name, options)
-    paths = stages.export(ctx, kinematic, tracked)
-    paths.update(stages.view(ctx, run, kinematic, tracked, parts, preview=preview))
-    report.outputs = {k: p.name for k, p in paths.items()}
-    paths["report"] = folder.write_report(report)
-    return Result(folder.path, text, kinematic, tracked, report, paths)
 
 
 def load(directory: str | Path) -> Result:

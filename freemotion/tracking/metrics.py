@@ -33,7 +33,6 @@ skating_ratio, jitter) of the tracked clip are added by :func:`clip_metrics`.
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass
-from functools import lru_cache
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -41,10 +40,10 @@ from scipy.spatial.transform import Rotation
 
 from freemotion.body.frames import quat_wxyz_to_xyzw
 from freemotion.body.skeleton import SKELETON
-from freemotion.motion.clip import Clip
+from freemotion.motion.clip import Clip, shared_kinematics
 
 if TYPE_CHECKING:
-    from freemotion.body.kinematics import KinematicModel
+    pass
 
 #: Mean body-position error (m) above which a frame counts as a tracking failure (PHC).
 FAIL_DISTANCE = 0.5
@@ -163,18 +162,10 @@ def contact_agreement(ref_planted: np.ndarray, sim_planted: np.ndarray) -> float
 
 
 # --- clips ------------------------------------------------------------------------------------
-@lru_cache(maxsize=1)
-def _kinematics() -> KinematicModel:
-    """One kinematic model per process (building it compiles the MJCF)."""
-    from freemotion.body.kinematics import KinematicModel
-
-    return KinematicModel()
-
-
 def body_rotation(clip: Clip, body: str, frames: int | None = None) -> Rotation:
     """World orientation of ``body`` (a skeleton joint's body) in the first ``frames`` frames of
     ``clip``, by MuJoCo forward kinematics."""
-    km = _kinematics()
+    km = shared_kinematics()
     i = SKELETON.index[body]
     n = clip.num_frames if frames is None else frames
     return Rotation.from_matrix(np.stack([km.body_rotations(clip.pose(t))[i] for t in range(n)]))
