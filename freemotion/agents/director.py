@@ -82,6 +82,35 @@ class Segment:
                    None if duration is None else float(duration), str(d.get("transition", "")))
 
 
+@dataclass(frozen=True)
+class SegmentRecord:
+    """A designed sub-motion: its :class:`Segment`, the keyframes
+    it made (``first_keyframe``..``last_keyframe``; none when ``first > last``), its start and
+    end times (s) and why its designer stopped (``done``, ``max_keyframes``,
+    ``max_duration``)."""
+
+    segment: Segment
+    first_keyframe: int
+    last_keyframe: int
+    start_s: float
+    end_s: float
+    stop_reason: str
+
+    @property
+    def keyframes(self) -> int:
+        return max(self.last_keyframe - self.first_keyframe + 1, 0)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {**self.segment.to_dict(), "first_keyframe": self.first_keyframe,
+                "last_keyframe": self.last_keyframe, "keyframes": self.keyframes,
+                "start_s": self.start_s, "end_s": self.end_s, "stop_reason": self.stop_reason}
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> SegmentRecord:
+        return cls(Segment.from_dict(d), int(d["first_keyframe"]), int(d["last_keyframe"]),
+                   float(d["start_s"]), float(d["end_s"]), str(d["stop_reason"]))
+
+
 def single_pass(instruction: str) -> list[Segment]:
     """The paper's single pass: one segment, the instruction as given."""
     return [Segment(1, instruction)]

@@ -27,6 +27,8 @@ from dataclasses import dataclass, field
 from enum import Enum
 from typing import TYPE_CHECKING, Any
 
+from freemotion.agents.director import SegmentRecord
+
 if TYPE_CHECKING:  # pragma: no cover
     from freemotion.body.mjcf import ModelParts
     from freemotion.physics.scene import Scene
@@ -161,53 +163,16 @@ class PlausibilityReport:
         return {**self.clips(), **self.extra}
 
 
-@dataclass(frozen=True)
-class SegmentReport:
-    """One row of the segment table: a sub-motion of the director's plan (``index`` 1-based,
-    its ``instruction``, the planned ``duration_s`` — None for the paper's single pass — and
-    ``transition``), the keyframes it made (``first_keyframe``..``last_keyframe``), when it
-    starts and ends in the clip (s) and why its designer stopped (``done``,
-    ``max_keyframes``, ``max_duration``)."""
-
-    index: int
-    instruction: str
-    duration_s: float | None
-    transition: str
-    first_keyframe: int
-    last_keyframe: int
-    start_s: float
-    end_s: float
-    stop_reason: str
-
-    @property
-    def keyframes(self) -> int:
-        return max(self.last_keyframe - self.first_keyframe + 1, 0)
-
-    @classmethod
-    def from_dict(cls, d: dict[str, Any]) -> SegmentReport:
-        duration = d.get("duration_s")
-        return cls(int(d["index"]), str(d["instruction"]),
-                   None if duration is None else float(duration), str(d.get("transition", "")),
-                   int(d["first_keyframe"]), int(d["last_keyframe"]), float(d["start_s"]),
-                   float(d["end_s"]), str(d["stop_reason"]))
-
-    def to_dict(self) -> dict[str, Any]:
-        return {"index": self.index, "instruction": self.instruction,
-                "duration_s": self.duration_s, "transition": self.transition,
-                "first_keyframe": self.first_keyframe, "last_keyframe": self.last_keyframe,
-                "keyframes": self.keyframes, "start_s": self.start_s, "end_s": self.end_s,
-                "stop_reason": self.stop_reason}
-
-
-def segment_table(segments: list[SegmentReport]) -> list[str]:
+def segment_table(segments: list[SegmentRecord]) -> list[str]:
     """The segment table as text lines (a header, then one line per sub-motion)."""
     lines = [f"{'#':>2}  {'start s':>7}  {'end s':>7}  {'planned s':>9}  {'keyframes':>9}  "
              f"{'stop':<13} instruction"]
     for g in segments:
-        planned = f"{g.duration_s:9.2f}" if g.duration_s is not None else f"{'-':>9}"
+        s = g.segment
+        planned = f"{s.duration_s:9.2f}" if s.duration_s is not None else f"{'-':>9}"
         frames = f"{g.first_keyframe}-{g.last_keyframe}" if g.keyframes else "none"
-        lines.append(f"{g.index:>2}  {g.start_s:7.2f}  {g.end_s:7.2f}  {planned}  "
-                     f"{frames:>9}  {g.stop_reason:<13} {g.instruction}")
+        lines.append(f"{s.index:>2}  {g.start_s:7.2f}  {g.end_s:7.2f}  {planned}  "
+                     f"{frames:>9}  {g.stop_reason:<13} {s.instruction}")
     return lines
 
 
@@ -255,7 +220,7 @@ class RunReport:
     #: The keyframe stage's own report (format ``freemotion.keyframe_report/1``, docs/agents.md).
     agents: dict[str, Any] | None = None
     #: The sub-motions the keyframes were designed in (empty before the keyframe stage).
-    segments: list[SegmentReport] = field(default_factory=list)
+    segments: list[SegmentRecord] = field(default_factory=list)
     #: Stage name → wall time in seconds.
     stages: dict[str, float] = field(default_factory=dict)
     tracking: TrackingReport | None = None
@@ -308,7 +273,7 @@ class RunReport:
             notice=data.get("notice"),
             model=data.get("model"),
             agents=dict(data["agents"]) if data.get("agents") is not None else None,
-            segments=[SegmentReport.from_dict(g) for g in data.get("segments") or []],
+            segments=[SegmentRecord.from_dict(g) for g in data.get("segments") or []],
             stages={name: float(s["seconds"]) for name, s in (data.get("stages") or {}).items()},
             tracking=TrackingReport.from_dict(tracking) if tracking is not None else None,
             motion_source=MotionSource.from_text(source) if source is not None else None,

@@ -40,7 +40,6 @@ from freemotion.pipeline.report import (
     MotionSource,
     PlausibilityReport,
     RunReport,
-    SegmentReport,
     TrackingReport,
 )
 from freemotion.pipeline.run_folder import (
@@ -57,6 +56,7 @@ from freemotion.pipeline.run_folder import (
 from freemotion.progress import Progress, ProgressEvent, ProgressKind, ignore
 
 if TYPE_CHECKING:  # pragma: no cover
+    from freemotion.agents.director import SegmentRecord
     from freemotion.agents.session import KeyframeRun
     from freemotion.body.mjcf import ModelParts
     from freemotion.physics.scene import Scene
@@ -151,7 +151,7 @@ def keyframes(ctx: StageContext, request: KeyframeRequest,
             ctx.report.notice = run.notice
         ctx.report.model = run.model
         ctx.report.agents = run.report
-        ctx.report.segments = [SegmentReport.from_dict(g.to_dict()) for g in run.segments]
+        ctx.report.segments = list(run.segments)
     return run
 
 
@@ -336,10 +336,11 @@ def keyframe_infos(run: KeyframeRun, parts: ModelParts | None,
     return infos
 
 
-def segment_marks(segments: list[SegmentReport]) -> list[SegmentMark]:
+def segment_marks(segments: list[SegmentRecord]) -> list[SegmentMark]:
     """The viewer's marks of the director's sub-motions (none for a single pass)."""
     from freemotion.viewer import SegmentMark
 
     if len(segments) < 2:
         return []
-    return [SegmentMark(g.index, g.instruction, g.start_s, g.end_s) for g in segments]
+    return [SegmentMark(g.segment.index, g.segment.instruction, g.start_s, g.end_s)
+            for g in segments]

@@ -41,7 +41,7 @@ def directed(tmp_path_factory) -> tuple[Path, RunReport, dict, float]:
 
 def test_one_clip_and_a_segment_table(directed):
     path, report, _, seconds = directed
-    assert [g.instruction for g in report.segments] == [
+    assert [g.segment.instruction for g in report.segments] == [
         "a person walks forward", "a person squats", "a person waves"]
     assert report.segments[0].start_s == 0.0
     assert report.segments[-1].end_s == pytest.approx(seconds, abs=0.051)  # one 20 fps clip
@@ -56,7 +56,7 @@ def test_one_clip_and_a_segment_table(directed):
 def test_the_viewer_marks_the_segments(directed):
     _, report, data, _ = directed
     assert [(g["index"], g["instruction"]) for g in data["segments"]] == [
-        (g.index, g.instruction) for g in report.segments]
+        (g.segment.index, g.segment.instruction) for g in report.segments]
     assert [(g["start_s"], g["end_s"]) for g in data["segments"]] == [
         (g.start_s, g.end_s) for g in report.segments]
     times = [k["time_s"] for k in data["keyframes"]]
@@ -66,7 +66,7 @@ def test_the_viewer_marks_the_segments(directed):
 
 def test_no_director_is_one_segment_without_marks(tmp_path):
     report, data, _ = _run(tmp_path, False)
-    assert len(report.segments) == 1 and report.segments[0].instruction == LONG
-    assert report.segments[0].duration_s is None
+    assert len(report.segments) == 1 and report.segments[0].segment.instruction == LONG
+    assert report.segments[0].segment.duration_s is None
     assert data["segments"] == [] and report.agents is not None
     assert report.agents["director"] is False

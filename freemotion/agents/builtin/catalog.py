@@ -125,10 +125,17 @@ ARMS_REST: dict[str, float] = {}
 #: Neutral gaits, chosen against the CMU walks and run (bench/results/2026-12-23-motion.md):
 #: a walk of about 1.35 m/s at 115 steps/min and a run of about 2.7 m/s at 170 steps/min.
 WALK_STEP_S = 0.26  # per keyframe, two keyframes a step
-WALK_STEPS = 6
+WALK_STEPS = 5  # full steps between the first (shorter) one and the terminal step
 #: The first step from standing is shorter (gait initiation): the body cannot reach full speed in
 #: one step, and a full first stride asks the tracker for more push than the feet can give.
 FIRST_STEP_REACH = 0.6
+#: The terminal step is shorter too (gait termination): people brake over the last step, the
+#: pelvis coming over the front foot before the rear one closes. Stopping dead at the last
+#: passing asked the tracked body to lose 1.3 m/s in 0.15 s, and it pitched forward.
+LAST_STEP_REACH = 0.5
+#: Gait initiation leans the pelvis this far (stance thigh back, deg) ahead of the supporting
+#: foot before the first contact, so the pelvis gains speed over two keyframes, not one.
+START_LEAN_DEG = 8.0
 RUN_STEPS = 4
 
 
@@ -144,27 +151,40 @@ def _walk(step: float = 28.0, back: float = 22.0, arm: float = 36.0) -> tuple[St
                     f"The {front} heel touches the ground one step ahead while the other foot "
                     f"pushes off behind; the arms swing opposite to the legs")
 
-    def passing(swing: str, dt: float) -> Step:
+    def passing(swing: str, dt: float, reach: float = 1.0, stance_hip: float = 0.0) -> Step:
         s, t = swing[0], ("r" if swing == "left" else "l")
         stance = "right" if swing == "left" else "left"
-        return Step(P(stance, **{f"hip_{s}": 30, f"knee_{s}": 65, f"ankle_{s}": 12,
-                                 f"hip_{t}": -4, f"knee_{t}": 3, "elb_l": 15, "elb_r": 15,
-                                 "spine": 3}), dt,
+        # The stance thigh upright: the pelvis passes over the supporting foot at mid-stance,
+        # so the pelvis covers as much ground before a passing as after it and its speed stays
+        # even (a thigh 4 degrees back made it 1.55 m/s then 1.1 m/s within every step).
+        return Step(P(stance, **{f"hip_{s}": 30 * reach, f"knee_{s}": 65 * reach,
+                                 f"ankle_{s}": 12, f"hip_{t}": stance_hip, f"knee_{t}": 3,
+                                 "elb_l": 15, "elb_r": 15, "spine": 3}), dt,
                     f"The {swing} leg swings forward past the standing "
                     f"{'right' if swing == 'left' else 'left'} "
                     f"leg with the knee bent, the body passes over the supporting foot")
 
-    # The first step starts by lifting the right foot; the last passing lifts the rear foot so
-    # that it closes beside the front one in the air, not by sliding.
-    steps: list[Step] = [passing("right", 0.35)]
+    # The first step starts by lifting the right foot with the body already leaning onto the
+    # left one, so the pelvis gathers speed before the first contact; the terminal passing
+    # lifts the rear foot so that it closes beside the front one in the air, not by sliding.
+    steps: list[Step] = [passing("right", 0.35, stance_hip=-START_LEAN_DEG)]
     front = "right"
-    for i in range(WALK_STEPS):
+    for i in range(WALK_STEPS + 1):
         front = "right" if i % 2 == 0 else "left"
-        steps.append(contact(front, WALK_STEP_S, FIRST_STEP_REACH if i == 0 else 1.0))
-        steps.append(passing("left" if front == "right" else "right", WALK_STEP_S))
-    # Both thighs a little back: the pelvis stops just ahead of the feet, as it is at the last
-    # passing, instead of stepping back.
-    stop = Step(P(front, hip_l=-7, hip_r=-7), 0.4,
+        last = i == WALK_STEPS
+        reach = FIRST_STEP_REACH if i == 0 else LAST_STEP_REACH if last else 1.0
+        steps.append(contact(front, WALK_STEP_S, reach))
+        rear = "left" if front == "right" else "right"
+        if last:
+            # Braking: the rear foot lifts only to close, over a longer interval.
+            steps.append(Step(passing(rear, 0.0, 0.6).posture, 1.2 * WALK_STEP_S,
+                              f"The body slows down over the {front} foot while the {rear} "
+                              "foot lifts to come forward"))
+        else:
+            steps.append(passing(rear, WALK_STEP_S))
+    # Both thighs a little back: the pelvis ends over the front of the feet as a standing
+    # person's centre of mass is (a few centimetres ahead of the ankles).
+    stop = Step(P(front, hip_l=-3, hip_r=-3), 0.4,
                 "The lifted foot closes beside the standing one and the humanoid stands upright "
                 "with the arms relaxed")
     return (*steps, stop)
