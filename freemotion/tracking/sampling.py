@@ -57,8 +57,11 @@ NOISE_SCALE: dict[str, float] = {
 }
 #: Joints (skeleton names) whose world positions the feet cost compares.
 FEET = ("left_ankle", "right_ankle", "left_toes", "right_toes")
-#: The trunk's axis for the torso cost: from the first joint to the second (the upper chest).
-TORSO_AXIS = ("upper_chest", "neck")
+#: The torso's frame for the torso cost: the upper chest's axis (first joint to second) and the
+#: line between the collars (third to fourth). All four joints are fixed in the upper chest's
+#: body, so the two vectors give its whole orientation, twist included, which is what the
+#: torso bound of :mod:`freemotion.tracking.metrics` measures.
+TORSO_FRAME = ("upper_chest", "neck", "right_collar", "left_collar")
 
 
 def default_threads() -> int:
@@ -100,9 +103,8 @@ class CostWeights:
     com_vel: float = 0.5  # |centre-of-mass velocity error| (m/s)
     # The posture terms keep the trunk upright where the body terms above let it stoop: on the
     # builtin walk the tracked torso ended 36° off without them, 14° with them (docs/tracking.md).
-    torso: float = 0.5  # angle between the upper chest's axis (upper_chest → neck) and the
-    #                     reference's (rad)
-    head: float = 1.0  # |head's horizontal offset from the pelvis − the reference's| (m)
+    torso: float = 1.0  # orientation error angle of the upper chest (rad; :data:`TORSO_FRAME`)
+    head: float = 2.0  # |head's horizontal offset from the pelvis − the reference's| (m)
     fall: float = 10.0  # added per step when the mean body error exceeds 0.35 m
 
 
@@ -228,7 +230,7 @@ class _Planner:
         self.hinge = sim.layout.hinge_qpos.ravel()
         self.root = sim.layout.root_qpos
         self.feet = np.array([SKELETON.index[n] for n in FEET])
-        self.torso_axis = (SKELETON.index[TORSO_AXIS[0]], SKELETON.index[TORSO_AXIS[1]])
+        self.torso_frame = tuple(SKELETON.index[n] for n in TORSO_FRAME)
         self.head = SKELETON.index["head"]
         self.std = cfg.noise * (noise_scale() if cfg.per_joint_noise else np.ones((23, 3)))
         self.offsets = (cfg.feedforward * feedforward_at_steps(ref) if cfg.feedforward
@@ -398,16 +400,32 @@ class _Planner:
              + wts.root_height * dh + wts.root_rot * drot + wts.joints * dj + wts.root_vel * dv
              + wts.feet * err[:, :, self.feet].mean(-1) + wts.fall * (d_world > 0.35))
         if wts.torso:
-            a, b = self.torso_axis
-            u, ur = pos[:, :, b] - pos[:, :, a], rpos[:, :, b] - rpos[:, :, a]
-            cross = np.linalg.norm(np.cross(u, ur), axis=-1)
-            c = c + wts.torso * np.arctan2(cross, np.sum(u * ur, axis=-1))
+            c = c + wts.torso * frame_angle(pos, rpos, self.torso_frame)
         if wts.head:
             h = self.head
             off = (pos[:, :, h, :2] - pos[:, :, 0, :2]) - (rpos[:, :, h, :2] - rpos[:, :, 0, :2])
             c = c + wts.head * np.linalg.norm(off, axis=-1)
         total = c.mean(axis=1)
         return np.where(np.isfinite(total), total, np.inf)
+
+
+def _frame(pos: np.ndarray, joints: tuple[int, ...]) -> np.ndarray:
+    """(..., 3, 3) orthonormal frames (rows) from joints a→b (first axis) and c→d (second,
+    made orthogonal to the first) of joint positions ``pos`` (..., J, 3)."""
+    a, b, c, d = joints
+    e1 = pos[..., b, :] - pos[..., a, :]
+    e1 = e1 / np.maximum(np.linalg.norm(e1, axis=-1, keepdims=True), 1e-9)
+    v = pos[..., d, :] - pos[..., c, :]
+    e2 = v - np.sum(v * e1, axis=-1, keepdims=True) * e1
+    e2 = e2 / np.maximum(np.linalg.norm(e2, axis=-1, keepdims=True), 1e-9)
+    return np.stack([e1, e2, np.cross(e1, e2)], axis=-2)
+
+
+def frame_angle(pos: np.ndarray, ref_pos: np.ndarray, joints: tuple[int, ...]) -> np.ndarray:
+    """Rotation angle (rad) between the body frames that ``joints`` (a, b, c, d; see
+    :func:`_frame`) give in ``pos`` and in ``ref_pos`` (both (..., J, 3), broadcast)."""
+    trace = np.sum(_frame(pos, joints) * _frame(ref_pos, joints), axis=(-2, -1))
+    return np.arccos(np.clip((trace - 1.0) / 2.0, -1.0, 1.0))
 
 
 def knot_interpolation(windows: int, knots: int) -> np.ndarray:

@@ -95,28 +95,28 @@ def test_builtin_is_registered_and_default():
 def test_walking_moves_forward_with_alternating_feet(tmp_path):
     run = generate_keyframes("a person walks forward", llm="builtin", out_dir=tmp_path,
                              image_size=SIZE)
-    # start, a lifted first step, five steps of contact and passing, the terminal step, the stop
+    # start, a lifted first step, five steps of contact and passing, the terminal step, the close
     assert run.stop_reason == "done" and len(run.keyframes) == 15
     km = KinematicModel()
     pos = np.stack([km.joint_positions_agent(k.pose) for k in run.keyframes])
     lo = np.array([km.lowest_point(k.pose) for k in run.keyframes])
     assert pos[-1, 0, 2] - pos[0, 0, 2] > 3.0  # the pelvis travels forward (+Z)
     advance = np.diff(pos[:, 0, 2])
-    # gait initiation: the pelvis leans ahead, then a shorter first step gathers speed
-    assert 0.08 < advance[0] and advance[1] < advance[2] < 0.3
-    # full steps: the pelvis covers as much before each passing as after it (an even speed)
-    full = advance[3:11]
-    assert full.min() > 0.3 and np.ptp(full) < 0.03
-    # gait termination: a shorter last step brakes, the rear foot closes without a step back
-    assert advance[11] < 0.25 and advance[12] < 0.25 and advance[13] > -0.005
+    # gait initiation: the pelvis leans ahead, then shorter first steps gather speed
+    assert 0.08 < advance[0] and advance[1] < advance[2] < advance[3]
+    # full steps: the pelvis covers about as much before each passing as after it (an even
+    # speed), and the steps of gait termination brake down to the close without a step back
+    full = advance[5:9]
+    assert full.min() > 0.3 and np.ptp(full) < 0.04
+    assert advance[11] < advance[9] < full.min() and advance[12] < 0.2 and advance[13] > -0.005
     assert np.all(np.abs(lo) < 0.03)  # something always touches the ground
     la, ra = SKELETON.index["left_ankle"], SKELETON.index["right_ankle"]
     contacts = [2, 4, 6, 8, 10, 12]
     ahead = np.sign(pos[contacts, ra, 2] - pos[contacts, la, 2])
     assert list(ahead) == [1, -1, 1, -1, 1, -1]  # right, left, … foot in front
     steps = np.abs(pos[contacts, ra, 2] - pos[contacts, la, 2])
-    assert 0.3 < steps[0] < 0.55 and 0.25 < steps[-1] < 0.55  # the first and the last
-    assert np.all((steps[1:-1] > 0.55) & (steps[1:-1] < 0.9))  # mocap walks: ~0.7 m at 1.3 m/s
+    assert 0.3 < steps[0] < 0.55 and 0.3 < steps[-1] < 0.55  # the first and the last
+    assert np.all((steps[2:4] > 0.6) & (steps[2:4] < 0.9))  # mocap walks: ~0.7 m at 1.3 m/s
     final = pos[-1]
     # it ends standing with the feet side by side under the pelvis
     assert abs(final[ra, 2] - final[la, 2]) < 0.05 and 0.0 < final[0, 2] - final[la, 2] < 0.1

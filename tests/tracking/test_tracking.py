@@ -229,3 +229,24 @@ def test_refinement_sample_count_is_checked():
         make_tracker("sampling", refine_samples=2)
     tracker = make_tracker("sampling")
     assert isinstance(tracker, SamplingTracker) and tracker.config.refine_samples == 24
+
+
+def test_torso_cost_sees_the_whole_orientation_of_the_upper_chest():
+    """The torso term is the angle the torso bound measures: a pitch reads as its angle, and so
+    does a twist about the trunk's own axis, which the axis direction alone cannot see."""
+    from scipy.spatial.transform import Rotation
+
+    from freemotion.body.kinematics import KinematicModel
+    from freemotion.body.pose import Pose
+    from freemotion.body.skeleton import SKELETON
+    from freemotion.tracking.sampling import TORSO_FRAME, frame_angle
+
+    pos = KinematicModel().joint_positions(Pose.standing())
+    joints = tuple(SKELETON.index[n] for n in TORSO_FRAME)
+    chest = pos[joints[0]]
+    axis = pos[joints[1]] - chest
+    for rot, deg in ((Rotation.from_euler("y", 30, degrees=True), 30.0),
+                     (Rotation.from_rotvec(np.radians(20) * axis / np.linalg.norm(axis)), 20.0)):
+        moved = chest + rot.apply(pos - chest)
+        assert np.degrees(frame_angle(moved, pos, joints)) == pytest.approx(deg, abs=1e-6)
+    assert frame_angle(pos + 0.3, pos, joints) == pytest.approx(0.0, abs=1e-6)  # no position

@@ -123,23 +123,27 @@ ARMS_REST: dict[str, float] = {}
 
 
 #: Neutral gaits, chosen against the CMU walks and run (bench/results/2026-12-23-motion.md):
-#: a walk of about 1.35 m/s at 115 steps/min and a run of about 2.7 m/s at 170 steps/min.
-WALK_STEP_S = 0.26  # per keyframe, two keyframes a step
+#: a walk of about 1.35 m/s at 120 steps/min (1.25 m/s with its shorter first and last steps)
+#: and a run of about 2.7 m/s at 170 steps/min.
+WALK_STEP_S = 0.25  # per keyframe, two keyframes a step
 WALK_STEPS = 5  # full steps between the first (shorter) one and the terminal step
-#: The first step from standing is shorter (gait initiation): the body cannot reach full speed in
-#: one step, and a full first stride asks the tracker for more push than the feet can give.
-FIRST_STEP_REACH = 0.6
-#: The terminal step is shorter too (gait termination): people brake over the last step, the
-#: pelvis coming over the front foot before the rear one closes. Stopping dead at the last
-#: passing asked the tracked body to lose 1.3 m/s in 0.15 s, and it pitched forward.
-LAST_STEP_REACH = 0.5
+#: The first steps from standing are shorter (gait initiation, as a fraction of a full step):
+#: the body cannot reach full speed in one step. A full first stride asked the tracker for more
+#: push than the feet can give; reaching full speed in the second step still left the tracked
+#: pelvis 0.15-0.25 m behind by the third.
+START_REACH = (0.6, 0.85)
+#: The last steps are shorter too (gait termination; the last one is the terminal step after
+#: which the rear foot closes): people brake over about two steps. Stopping dead at the last
+#: passing asked the tracked body to lose 1.3 m/s in 0.15 s, and it pitched forward; braking
+#: over one short step still left it 0.24 m past the reference, stumbling on.
+END_REACH = (0.8, 0.6)
 #: Gait initiation leans the pelvis this far (stance thigh back, deg) ahead of the supporting
 #: foot before the first contact, so the pelvis gains speed over two keyframes, not one.
 START_LEAN_DEG = 8.0
 RUN_STEPS = 4
 
 
-def _walk(step: float = 28.0, back: float = 22.0, arm: float = 36.0) -> tuple[Step, ...]:
+def _walk(step: float = 30.0, back: float = 23.0, arm: float = 36.0) -> tuple[Step, ...]:
     def contact(front: str, dt: float, reach: float = 1.0) -> Step:
         f, b = front[0], ("r" if front == "left" else "l")
         stance = "right" if front == "left" else "left"
@@ -172,19 +176,21 @@ def _walk(step: float = 28.0, back: float = 22.0, arm: float = 36.0) -> tuple[St
     for i in range(WALK_STEPS + 1):
         front = "right" if i % 2 == 0 else "left"
         last = i == WALK_STEPS
-        reach = FIRST_STEP_REACH if i == 0 else LAST_STEP_REACH if last else 1.0
+        reach = (START_REACH[i] if i < len(START_REACH)
+                 else END_REACH[i - WALK_STEPS - 1] if i > WALK_STEPS - len(END_REACH)
+                 else 1.0)
         steps.append(contact(front, WALK_STEP_S, reach))
         rear = "left" if front == "right" else "right"
         if last:
             # Braking: the rear foot lifts only to close, over a longer interval.
-            steps.append(Step(passing(rear, 0.0, 0.6).posture, 1.2 * WALK_STEP_S,
+            steps.append(Step(passing(rear, 0.0, 0.6, stance_hip=8.0).posture, 1.2 * WALK_STEP_S,
                               f"The body slows down over the {front} foot while the {rear} "
                               "foot lifts to come forward"))
         else:
             steps.append(passing(rear, WALK_STEP_S))
     # Both thighs a little back: the pelvis ends over the front of the feet as a standing
     # person's centre of mass is (a few centimetres ahead of the ankles).
-    stop = Step(P(front, hip_l=-3, hip_r=-3), 0.4,
+    stop = Step(P(front, hip_l=-1, hip_r=-1), 0.4,
                 "The lifted foot closes beside the standing one and the humanoid stands upright "
                 "with the arms relaxed")
     return (*steps, stop)
