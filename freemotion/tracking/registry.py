@@ -56,10 +56,12 @@ TRACKERS: dict[str, TrackerSpec] = {
     "sampling": TrackerSpec(
         "sampling", "training-free sampling MPC (CEM over PD-target plans)", SamplingTracker,
         # Keyframe clips are rougher than mocap: on the builtin walk 32 samples fell at frame 65
-        # of 68 while 64 tracked it to the end (hard windows get twice the samples). CEM's
-        # refinement draws 24: a third less work, and on CMU walk/run/jump seeds 0-2 it holds
-        # the posture bounds at least as often (bench/results/2026-12-23-tracking-cost.md).
-        {"samples": 64, "refine_samples": 24}),
+        # of 68 while 64 tracked it to the end. CEM refines only where the search is hard: windows
+        # that start off the reference or see a flight ahead get two more iterations of 24
+        # samples (scaled as their first draw is); plain windows keep the first draw alone, a
+        # quarter less work on a plain walk for the same success on the CMU walk/run/jump and
+        # the builtin walk, seeds 0-2 (bench/results/2026-12-24-tracking.md).
+        {"samples": 64, "refine_samples": 24, "iterations": 1, "boost_iterations": 2}),
     "pd": TrackerSpec("pd", "plain PD to the reference angles (the baseline)", PDTracker),
     "controlvae": TrackerSpec(
         "controlvae", "the learned ControlVAE-style policy (a checkpoint; needs PyTorch)",
