@@ -215,3 +215,31 @@ def test_bad_tracker_options_are_a_usage_error_before_any_work(tmp_path, options
     lines = result.output.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("error: ") and re.search(message, lines[0])
     assert not (tmp_path / "run").exists()
+
+
+def test_a_lock_held_by_a_killed_but_unreaped_process_is_taken_over(tmp_path):
+    """A worker killed with SIGKILL stays a zombie until its parent reaps it; the retry of its
+    run (a batch's, seconds later) must not read the zombie as a live run."""
+    import signal
+    import subprocess
+    import sys
+    import time
+    from pathlib import Path
+
+    from freemotion.pipeline.run_folder import LOCK, RunFolder
+
+    folder = RunFolder.open(tmp_path / "run", resume=False)
+    other = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"])
+    try:
+        other.send_signal(signal.SIGKILL)
+        for _ in range(100):  # dead, not reaped: /proc still lists it, as a zombie
+            stat = Path(f"/proc/{other.pid}/stat")
+            if not stat.exists() or stat.read_text().rsplit(")", 1)[1].split()[0] == "Z":
+                break
+            time.sleep(0.05)
+        (folder.path / LOCK).write_text(str(other.pid))
+        with folder.locked():
+            assert (folder.path / LOCK).read_text() == str(os.getpid())
+    finally:
+        other.wait()
+    assert not (folder.path / LOCK).exists()

@@ -69,14 +69,25 @@ def _lock_pid(path: Path) -> int | None:
 
 
 def _alive(pid: int) -> bool:
-    """Whether a process ``pid`` runs (on this machine)."""
+    """Whether a process ``pid`` runs (on this machine). A zombie does not: a killed worker
+    stays one until its parent reaps it, and a batch's retry of its run comes sooner."""
     try:
         os.kill(pid, 0)
     except ProcessLookupError:
         return False
     except PermissionError:  # someone else's process
         return True
-    return True
+    return not _zombie(pid)
+
+
+def _zombie(pid: int) -> bool:
+    """Whether ``pid`` has exited but is not yet reaped (Linux ``/proc``; False elsewhere)."""
+    try:
+        stat = Path(f"/proc/{pid}/stat").read_text()
+    except OSError:
+        return False
+    # The state follows the command name, which is in parentheses and may hold spaces.
+    return stat[stat.rfind(")") + 1:].split()[:1] == ["Z"]
 
 
 class PipelineError(FreeMotionError, RuntimeError):
