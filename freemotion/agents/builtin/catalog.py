@@ -10,6 +10,7 @@ for offline runs and tests, not an open-set model.
 
 from __future__ import annotations
 
+import math
 import re
 from dataclasses import dataclass, field, replace
 from typing import Any
@@ -141,6 +142,9 @@ END_REACH = (0.8, 0.6)
 #: foot before the first contact, so the pelvis gains speed over two keyframes, not one.
 START_LEAN_DEG = 8.0
 RUN_STEPS = 4
+#: The run's arms swing about this shoulder angle by this much (deg), as a cosine over each
+#: step: forward at the push-off of the arm's own leg, back at the other's.
+ARM_MID_DEG, ARM_SWING_DEG = 2.0, 38.0
 
 
 def _walk(step: float = 30.0, back: float = 23.0, arm: float = 36.0) -> tuple[Step, ...]:
@@ -200,30 +204,38 @@ def _run(lift: float = 0.06, speed: float = 3.0) -> tuple[Step, ...]:
     """Push-off, flight and landing keyframes; the pelvis advances at about ``speed`` (m/s) in
     flight as the stance legs carry it, so the pace stays even."""
     arms = {"elb_l": 95, "elb_r": 95, "spine": 8}
-    flight_s, land_s, stance_s = 0.1, 0.1, 0.15
+    flight_s, land_s, stance_s = 0.1, 0.1, 0.2
+    step_s = flight_s + land_s + stance_s
+
+    def arm(t: float) -> float:
+        """Shoulder angle (deg) of the arm that is forward at push-off, ``t`` s after it."""
+        return ARM_MID_DEG + ARM_SWING_DEG * math.cos(math.pi * t / step_s)
 
     def flight(front: str) -> Step:
         f, b = front[0], ("r" if front == "left" else "l")
         return Step(P(None, advance=speed * flight_s, lift=lift,
                       **{f"hip_{f}": 40, f"knee_{f}": 55, f"hip_{b}": -15, f"knee_{b}": 75,
-                         f"sh_{b}": 36, f"sh_{f}": -32, **arms}), flight_s,
+                         f"sh_{b}": arm(flight_s), f"sh_{f}": 2 * ARM_MID_DEG - arm(flight_s),
+                         **arms}), flight_s,
                     f"Both feet are off the ground in the flight phase, the {front} knee "
                     f"drives forward and the rear heel folds up")
 
     def land(front: str) -> Step:
         f, b = front[0], ("r" if front == "left" else "l")
+        t = flight_s + land_s
         return Step(P(None, advance=speed * land_s, **{f"hip_{f}": 26, f"knee_{f}": 22,
                                                         f"ankle_{f}": 5, f"hip_{b}": 5,
-                                                        f"knee_{b}": 95, f"sh_{b}": 26,
-                                                        f"sh_{f}": -22, **arms}), land_s,
+                                                        f"knee_{b}": 95, f"sh_{b}": arm(t),
+                                                        f"sh_{f}": 2 * ARM_MID_DEG - arm(t),
+                                                        **arms}), land_s,
                     f"Running: the {front} foot lands under the body, the knee bent to absorb "
                     f"the landing, the rear heel folded up; the arms pump opposite to the legs")
 
     def push(front: str, dt: float = stance_s) -> Step:
         f, b = front[0], ("r" if front == "left" else "l")
         return Step(P(front, **{f"hip_{f}": -30, f"knee_{f}": 12, f"ankle_{f}": -25,
-                                f"hip_{b}": 45, f"knee_{b}": 80, f"sh_{f}": 40, f"sh_{b}": -36,
-                                **arms}), dt,
+                                f"hip_{b}": 45, f"knee_{b}": 80, f"sh_{f}": arm(0.0),
+                                f"sh_{b}": 2 * ARM_MID_DEG - arm(0.0), **arms}), dt,
                     f"The {front} leg extends behind and pushes off from the toes while the "
                     f"other thigh drives forward and up")
 

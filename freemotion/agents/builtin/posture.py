@@ -168,7 +168,11 @@ class PostureBuilder:
         pos = self.km.joint_positions_agent(pose)
         upper = pos[SKELETON.index[f"{side}_elbow"]] - pos[SKELETON.index[f"{side}_shoulder"]]
         upper /= np.linalg.norm(upper)
-        toward = forward if abs(float(upper @ forward)) < 0.7 else up
+        along = float(upper @ forward)
+        # Bend toward the front of the upper arm; an arm raised far forward or swung far back
+        # bends toward up or down instead, with the sign that keeps the same bending side (an
+        # unsigned "up" bent a far-back arm's elbow backwards, into its range limit: straight).
+        toward = forward if abs(along) < 0.7 else np.sign(along) * up
         axis = np.cross(upper, toward)
         axis /= np.linalg.norm(axis)
         self._rotate(pose, f"{side}_elbow", axis, deg)
