@@ -194,25 +194,23 @@ def smooth_root_positions(key_t: np.ndarray, root_pos: np.ndarray, query_t: np.n
     tangents = monotone_tangents(key_t, root_pos)
     flights = _flight_runs(np.asarray(airborne, dtype=bool)) if airborne is not None else []
     accel = np.array([0.0, 0.0, -gravity])
-    def carried(v: np.ndarray, k: int, other: int, takeoff: bool) -> np.ndarray:
+    def carried(v: np.ndarray, k: int, other: int) -> np.ndarray:
         """The flight's velocity ``v`` at key ``k`` as the tangent of the ground interval
         between keys ``k`` and ``other``: kept where it agrees with that interval's slope
-        (capped at three times it, which keeps the interval monotone). Where it does not, a
-        landing stops (an impact can), a take-off keeps it: only a force as large as an
-        impact could change the velocity at the instant the feet leave the ground, so the
-        body turns round within the push (below the take-off key), not at it."""
+        (capped at three times it, which keeps the interval monotone), zero where it does
+        not (an impact stops it)."""
         slope = (root_pos[other] - root_pos[k]) / (key_t[other] - key_t[k])
         return np.where(v * slope > 0, np.sign(slope) * np.minimum(np.abs(v), 3 * np.abs(slope)),
-                        v if takeoff else 0.0)
+                        0.0)
 
     for i, j in flights:
         span = key_t[j] - key_t[i]
         v_off = (root_pos[j] - root_pos[i]) / span - 0.5 * accel * span
         v_land = v_off + accel * span
         if i > 0:
-            tangents[i] = carried(v_off, i, i - 1, True)
+            tangents[i] = carried(v_off, i, i - 1)
         if j < len(key_t) - 1:
-            tangents[j] = carried(v_land, j, j + 1, False)
+            tangents[j] = carried(v_land, j, j + 1)
     out = hermite_curve(key_t, root_pos, tangents, query_t)
     for i, j in flights:
         sel = (query_t >= key_t[i]) & (query_t <= key_t[j])

@@ -144,7 +144,7 @@ START_LEAN_DEG = 8.0
 RUN_STEPS = 4
 #: The run's arms swing about this shoulder angle by this much (deg), as a cosine over each
 #: step: forward at the push-off of the arm's own leg, back at the other's.
-ARM_MID_DEG, ARM_SWING_DEG = 2.0, 38.0
+ARM_MID_DEG, ARM_SWING_DEG = 2.0, 45.0
 
 
 def _walk(step: float = 30.0, back: float = 23.0, arm: float = 36.0) -> tuple[Step, ...]:
@@ -200,10 +200,10 @@ def _walk(step: float = 30.0, back: float = 23.0, arm: float = 36.0) -> tuple[St
     return (*steps, stop)
 
 
-def _run(lift: float = 0.06, speed: float = 3.0) -> tuple[Step, ...]:
+def _run(lift: float = 0.06, speed: float = 3.2) -> tuple[Step, ...]:
     """Push-off, flight and landing keyframes; the pelvis advances at about ``speed`` (m/s) in
     flight as the stance legs carry it, so the pace stays even."""
-    arms = {"elb_l": 95, "elb_r": 95, "spine": 8}
+    arms = {"elb_l": 80, "elb_r": 80, "spine": 8}
     flight_s, land_s, stance_s = 0.1, 0.1, 0.2
     step_s = flight_s + land_s + stance_s
 
@@ -247,8 +247,27 @@ def _run(lift: float = 0.06, speed: float = 3.0) -> tuple[Step, ...]:
         if i < RUN_STEPS - 1:
             steps.append(push(front))
         stance = front
-    steps.append(Step(P(stance, hip_l=5, hip_r=5, knee_l=8, knee_r=8), 0.5,
-                      "The humanoid slows down, brings the feet together and stands upright"))
+    # Braking (a runner stops over a step, not on the landing foot): the last stance carries
+    # the body over the landing foot while the rear leg swings through, the rear heel touches
+    # down ahead, and the other foot lifts to close beside it.
+    s, r = stance[0], ("r" if stance == "left" else "l")
+    other = "right" if stance == "left" else "left"
+    steps += [
+        Step(P(stance, **{f"hip_{s}": -8, f"knee_{s}": 15, f"hip_{r}": 30, f"knee_{r}": 60,
+                          f"ankle_{r}": 5, "elb_l": 70, "elb_r": 70, "spine": 6}), 0.2,
+             f"The body slows down over the {stance} foot while the {other} leg swings "
+             "through"),
+        Step(P(stance, **{f"hip_{r}": 20, f"knee_{r}": 4, f"ankle_{r}": 8, f"hip_{s}": -15,
+                          f"knee_{s}": 14, f"ankle_{s}": -10, "elb_l": 40, "elb_r": 40,
+                          "spine": 4}), 0.2,
+             f"The {other} heel touches the ground ahead, braking"),
+        Step(P(other, **{f"hip_{s}": 12, f"knee_{s}": 25, f"ankle_{s}": 12, f"hip_{r}": 8,
+                         f"knee_{r}": 3, "elb_l": 15, "elb_r": 15, "spine": 3}), 0.3,
+             f"The body comes to rest over the {other} foot while the {stance} foot lifts to "
+             "come forward"),
+        Step(P(other, hip_l=-1, hip_r=-1), 0.4,
+             "The lifted foot closes beside the standing one and the humanoid stands upright"),
+    ]
     return tuple(steps)
 
 
