@@ -352,6 +352,8 @@ def clean_contacts(clip: Clip, surface: Surface | None = None,
                     if rot is not None:
                         rot_goal[f] = rot
         plans[eff.joint] = (w, w_rot, pivot, goal, rot_goal)
+    holds = {eff.joint: _held_frames(clip, clear0[:, geo.of_effector[eff.joint]].min(axis=1),
+                                     planted[eff.joint], airborne, eff) for eff in effectors}
 
     def plant(base: list[Pose]) -> tuple[list[Pose], np.ndarray]:
         """The poses with every plan reached by IK, and per frame how far (m) the planted
@@ -361,7 +363,15 @@ def clean_contacts(clip: Clip, surface: Surface | None = None,
         for eff in effectors:
             w, w_rot, pivot, goal, rot_goal = plans[eff.joint]
             ji = SKELETON.index[eff.joint]
-            for f in np.flatnonzero(w > 0):
+            held_at = holds[eff.joint]
+            for f in np.flatnonzero((w > 0) | (held_at >= 0)):
+                if w[f] <= 0.0:  # held in place only: the interpolated height and sole
+                    have = km.joint_positions(out[f])[ji]
+                    keep = km.body_rotations()[ji]
+                    target = have.copy()
+                    target[:2] = km.joint_positions(out[held_at[f]])[ji][:2]
+                    out[f] = solver.reach(out[f], eff, target, keep)
+                    continue
                 have = km.joint_positions(out[f])[ji]
                 have_rot = km.body_rotations()[ji]
                 rot_t = None
@@ -374,6 +384,8 @@ def clean_contacts(clip: Clip, surface: Surface | None = None,
                     # foot puts them while the foot turns
                     want = goal[f] + rot_goal[f] @ pivot[f] - rot_t @ pivot[f]
                 target = w[f] * want + (1.0 - w[f]) * have
+                if held_at[f] >= 0:
+                    target[:2] = km.joint_positions(out[held_at[f]])[ji][:2]
                 out[f] = solver.reach(out[f], eff, target, rot_t)
                 reached = km.joint_positions(out[f])[ji]
                 short[f] = max(short[f], w[f] * float(reached[2] - target[2]))
@@ -421,6 +433,31 @@ def clean_contacts(clip: Clip, surface: Surface | None = None,
     out.meta["contacts"] = report.to_dict()
     return out, report
 
+
+
+def _held_frames(clip: Clip, clearance: np.ndarray, planted: np.ndarray, airborne: np.ndarray,
+                 eff: Effector) -> np.ndarray:
+    """(T,) for each frame the frame whose horizontal position ``eff`` keeps, or -1.
+
+    Between two consecutive keyframes that put the effector at (nearly) the same place
+    (less than :data:`PLANT_SLIDE_M` apart, down at the first or the last), frames that are
+    not planted keep it over the earlier keyframe's place: the keyframes say it stays there
+    (a heel rising before toe-off, a foot put down where it lifted), and interpolated joint
+    angles would swing it to and fro in between. Only its height and orientation follow the
+    interpolation, so no contact is invented; intervals with flight frames are left alone."""
+    n = clip.num_frames
+    out = np.full(n, -1)
+    keys = [int(k) for k in clip.meta.get("keyframe_frames", []) if 0 <= int(k) < n]
+    xy = clip.joint_positions()[:, SKELETON.index[eff.joint], :2]
+    low = clearance < PLANT_CLEARANCE_M
+    for a, b in zip(keys[:-1], keys[1:], strict=True):
+        inner = slice(a + 1, b)
+        if (b - a < 2 or not (low[a] or low[b]) or airborne[a:b + 1].any()
+                or np.linalg.norm(xy[b] - xy[a]) >= PLANT_SLIDE_M):
+            continue
+        free = np.flatnonzero(~planted[inner]) + a + 1
+        out[free] = a
+    return out
 
 def planted_points(clip: Clip, span: ContactSpan) -> np.ndarray:
     """(F, 3) the point of ``span.effector`` that holds the contact in each of its frames: for a
