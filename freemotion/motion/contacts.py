@@ -23,7 +23,12 @@ repairs a clip in four passes, all in the MuJoCo world frame (Z up, metres):
    last (heel strike to foot flat, heel rise to toe-off; not at the clip's first and last
    frames, where a contact neither starts nor ends), turning about the planted heel in
    the first half of the contact and about the toes in the second, so it never slaps down in
-   the air. Where a planted limb cannot reach down to its target, the root sinks by a smooth
+   the air. The horizontal position blends over the longer :data:`HORIZONTAL_EASE_S` (next to
+   a flight phase over :data:`EASE_S` too): a foot comes over its spot before it comes down
+   and lifts before it swings away. Between two keyframes that put an effector at the same
+   place (down at one of them) its frames that are not planted keep that horizontal position,
+   their height and orientation interpolated (a heel rising before toe-off does not slide).
+   Where a planted limb cannot reach down to its target, the root sinks by a smooth
    profile of the shortfall and the limbs are solved again.
 4. **Clear the ground**: a foot or hand whose geometry dips under the surface outside a contact
    is raised by IK on its limb; what IK cannot clear is covered by a last root lift.
@@ -62,6 +67,10 @@ PLANT_SPEED_M_S = 0.3
 AIRBORNE_CLEARANCE_M = 0.03
 #: Blend time into and out of a contact (s).
 EASE_S = 0.15
+#: Blend time of the horizontal position into and out of a contact (s): longer than the
+#: height's, so a foot is over its spot before it comes down and lifts before it swings away
+#: (blending both together slid a low foot the last few centimetres along the ground).
+HORIZONTAL_EASE_S = 2 * EASE_S
 #: Planted runs shorter than this many frames are dropped; gaps this short are closed.
 MIN_RUN_FRAMES = 2
 #: A point deeper than this under the surface below it is taken to be beside or under a
@@ -203,6 +212,18 @@ def _smoothstep(x: np.ndarray) -> np.ndarray:
     return x * x * (3.0 - 2.0 * x)
 
 
+def _ramp(f: int, start: int, end: int, before: int, after: int) -> float:
+    """Weight of frame ``f`` for a contact over frames ``start`` … ``end``: 1 within it, a
+    smoothstep from 0 over ``before`` frames before it and back to 0 over ``after`` after."""
+    if f < start:
+        x = (f - (start - before - 1)) / (before + 1)
+    elif f > end:
+        x = ((end + after + 1) - f) / (after + 1)
+    else:
+        return 1.0
+    return float(_smoothstep(np.array(x)))
+
+
 def _lift_profile(deficit: np.ndarray, fps: float) -> np.ndarray:
     """(T,) smooth root lift ≥ ``deficit`` (T,): each frame's deficit spread as a smooth bump of
     half-width LIFT_SPREAD_S, the envelope of the bumps."""
@@ -303,6 +324,7 @@ def clean_contacts(clip: Clip, surface: Surface | None = None,
 
     # pass 3: plant
     ease = max(1, int(round(EASE_S * fps)))
+    ease_h_long = max(ease, int(round(HORIZONTAL_EASE_S * fps)))
     rest = _rest_sole_offsets(km, geo, effectors)
     pivots = _sole_pivots(km, effectors)
     plans: dict[str, tuple[np.ndarray, ...]] = {}
@@ -314,6 +336,8 @@ def clean_contacts(clip: Clip, surface: Surface | None = None,
         pivot = np.zeros((n, 3))  # the sole point the foot turns about, in the foot's frame
         goal = np.zeros((n, 3))
         rot_goal = np.tile(np.eye(3), (n, 1, 1))
+        w_h = np.zeros(n)
+        goal_h = np.zeros((n, 3))
         keyset = set(int(k) for k in clip.meta.get("keyframe_frames", []))
         for s, e in _runs(mask):
             frames = range(s, e + 1)
@@ -327,16 +351,18 @@ def clean_contacts(clip: Clip, surface: Surface | None = None,
                 point[2] = float(surf(point[None, :2])[0]) + rest[eff.joint]
             report.spans.append(ContactSpan(eff.joint, int(s), int(e),
                                             (float(point[0]), float(point[1]), float(point[2]))))
+            # a side next to a flight phase eases as fast as the height (no long ramp cut
+            # off by the flight)
+            ease_in = ease if airborne[max(0, s - ease_h_long):s].any() else ease_h_long
+            ease_out = ease if airborne[e + 1:e + ease_h_long + 1].any() else ease_h_long
+            for f in range(max(0, s - ease_in), min(n - 1, e + ease_out) + 1):
+                wh = 0.0 if airborne[f] and not (s <= f <= e) else _ramp(f, s, e, ease_in,
+                                                                         ease_out)
+                if wh > w_h[f]:
+                    w_h[f], goal_h[f] = wh, point
             lo, hi = max(0, s - ease), min(n - 1, e + ease)
             for f in range(lo, hi + 1):
-                if f < s:
-                    wf = float(_smoothstep(np.array((f - (s - ease - 1)) / (ease + 1))))
-                elif f > e:
-                    wf = float(_smoothstep(np.array(((e + ease + 1) - f) / (ease + 1))))
-                else:
-                    wf = 1.0
-                if airborne[f] and not (s <= f <= e):
-                    wf = 0.0
+                wf = 0.0 if airborne[f] and not (s <= f <= e) else _ramp(f, s, e, ease, ease)
                 # The sole turns flat only once planted (heel strike, then foot flat) and
                 # turns back before the contact ends (heel rise): no foot slap in the air.
                 # A contact that holds from the clip's first frame or to its last has no
@@ -351,7 +377,7 @@ def clean_contacts(clip: Clip, surface: Surface | None = None,
                     pivot[f] = pivots[eff.joint][0 if 2 * f < s + e else 1]
                     if rot is not None:
                         rot_goal[f] = rot
-        plans[eff.joint] = (w, w_rot, pivot, goal, rot_goal)
+        plans[eff.joint] = (w, w_rot, pivot, goal, rot_goal, w_h, goal_h)
     holds = {eff.joint: _held_frames(clip, clear0[:, geo.of_effector[eff.joint]].min(axis=1),
                                      planted[eff.joint], airborne, eff) for eff in effectors}
 
@@ -361,15 +387,17 @@ def clean_contacts(clip: Clip, surface: Surface | None = None,
         out = [q.copy() for q in base]
         short = np.zeros(n)
         for eff in effectors:
-            w, w_rot, pivot, goal, rot_goal = plans[eff.joint]
+            w, w_rot, pivot, goal, rot_goal, w_h, goal_h = plans[eff.joint]
             ji = SKELETON.index[eff.joint]
             held_at = holds[eff.joint]
-            for f in np.flatnonzero((w > 0) | (held_at >= 0)):
+            for f in np.flatnonzero((w > 0) | (held_at >= 0) | (w_h > 0)):
                 if w[f] <= 0.0:  # held in place only: the interpolated height and sole
                     have = km.joint_positions(out[f])[ji]
                     keep = km.body_rotations()[ji]
                     target = have.copy()
-                    target[:2] = km.joint_positions(out[held_at[f]])[ji][:2]
+                    target[:2] = w_h[f] * goal_h[f, :2] + (1.0 - w_h[f]) * have[:2]
+                    if held_at[f] >= 0:
+                        target[:2] = km.joint_positions(out[held_at[f]])[ji][:2]
                     out[f] = solver.reach(out[f], eff, target, keep)
                     continue
                 have = km.joint_positions(out[f])[ji]
@@ -384,6 +412,7 @@ def clean_contacts(clip: Clip, surface: Surface | None = None,
                     # foot puts them while the foot turns
                     want = goal[f] + rot_goal[f] @ pivot[f] - rot_t @ pivot[f]
                 target = w[f] * want + (1.0 - w[f]) * have
+                target[:2] = w_h[f] * want[:2] + (1.0 - w_h[f]) * have[:2]
                 if held_at[f] >= 0:
                     target[:2] = km.joint_positions(out[held_at[f]])[ji][:2]
                 out[f] = solver.reach(out[f], eff, target, rot_t)

@@ -41,9 +41,12 @@ class Motion:
         return re.search(self.pattern, text) is not None
 
 
-#: Posture angles scaled by a style's amplitude (the rest are offsets/placement).
+#: Posture angles scaled by a style's amplitude (the rest are offsets/placement). Not the
+#: ankles: they pitch the foot against the ground (the heel strikes toes up, the push-off is
+#: on the toes) whatever the stride; a flatter foot of a shorter stride came down toes first
+#: and skimmed the ground before and after its contacts.
 DYNAMIC = ("hip_l", "hip_r", "knee_l", "knee_r", "sh_l", "sh_r", "sh_out_l", "sh_out_r",
-           "elb_l", "elb_r", "spine", "spine_twist", "chest", "neck", "ankle_l", "ankle_r")
+           "elb_l", "elb_r", "spine", "spine_twist", "chest", "neck")
 
 
 @dataclass(frozen=True)
