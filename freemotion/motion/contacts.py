@@ -417,7 +417,8 @@ def clean_contacts(clip: Clip, surface: Surface | None = None,
                     target[:2] = km.joint_positions(out[held_at[f]])[ji][:2]
                 out[f] = solver.reach(out[f], eff, target, rot_t)
                 reached = km.joint_positions(out[f])[ji]
-                short[f] = max(short[f], w[f] * float(reached[2] - target[2]))
+                if w[f] >= 1.0:
+                    short[f] = max(short[f], float(reached[2] - target[2]))
         return out, short
 
     planted_poses, short = plant(poses)
