@@ -7,9 +7,12 @@ import pytest
 
 from freemotion.agents import DesignDone, KeyframeSpec, generate_keyframes, parse_designer_output
 from freemotion.agents.builtin import MOTIONS, STYLES, BuiltinPlanner, recognise
+from freemotion.agents.builtin.catalog import P
+from freemotion.agents.builtin.posture import PostureBuilder
 from freemotion.agents.designer import KeyframeDesigner
 from freemotion.agents.prompts import load_prompt
 from freemotion.body.kinematics import KinematicModel
+from freemotion.body.pose import Pose
 from freemotion.body.skeleton import SKELETON
 from freemotion.llm import GenerationParams, LLMResponseError, Message, create_model
 from tests.agents.conftest import SIZE
@@ -138,3 +141,19 @@ def test_full_sessions_reach_their_targets(tmp_path, instruction):
         assert heights[-1] < 0.2
     if "jump" in instruction:
         assert max(heights) > 1.05  # standing: 0.945
+
+
+@pytest.mark.parametrize("side", ["left", "right"])
+def test_an_arm_swung_far_back_bends_its_elbow_forward(side):
+    """A far-back arm under a leaning torso (the run's push-off) keeps its elbow bent as asked,
+    not bent backwards into its range limit (straight)."""
+    s = side[0]
+    pose = PostureBuilder().build(P("left", spine=8, **{f"sh_{s}": -36, f"elb_{s}": 80}),
+                                  Pose.standing(), 0.0)
+    km = KinematicModel()
+    pos = km.joint_positions(pose)
+    upper = pos[SKELETON.index[f"{side}_elbow"]] - pos[SKELETON.index[f"{side}_shoulder"]]
+    fore = pos[SKELETON.index[f"{side}_wrist"]] - pos[SKELETON.index[f"{side}_elbow"]]
+    bend = np.degrees(np.arccos(upper @ fore / np.linalg.norm(upper) / np.linalg.norm(fore)))
+    assert 60 < bend < 110  # as asked (the rest pose bends it a little more), not straight
+    assert fore[0] > 0  # the forearm points forward (+X, MuJoCo frame)

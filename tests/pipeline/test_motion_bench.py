@@ -1,12 +1,22 @@
 """The catalogue rows of ``freemotion bench motion``: the builtin planner's neutral walk and run
-move at mocap pace, and the clean-up removes the skating and the ground penetration."""
+move at mocap pace, the run as smoothly as the CMU clips with its flight phases, and the clean-up
+removes the skating (of the styled walks too) and the ground penetration."""
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
+from freemotion.agents.builtin import STYLES
 from freemotion.errors import InputError
-from freemotion.pipeline.motion_bench import bench_catalogue, catalogue_instructions
+from freemotion.motion.contacts import AIRBORNE_CLEARANCE_M
+from freemotion.motion.metrics import lowest_points
+from freemotion.pipeline.motion_bench import (
+    bench_catalogue,
+    catalogue_instructions,
+    fill,
+    motion_row,
+)
 
 
 @pytest.fixture(scope="module")
@@ -31,6 +41,26 @@ def test_the_neutral_run_is_a_run(rows):
     assert after["speed_m_s"] >= 2.5 and 150 <= after["cadence_steps_min"] <= 200
     assert after["penetration_mm"] <= 2.0 and after["arm_leg_correlation"] < -0.5
     assert rows["jump"]["after"]["float_mm"] > 10  # the flight is kept
+
+
+def test_the_neutral_run_is_as_smooth_as_the_cmu_run_and_does_not_skate(rows):
+    after = rows["run"]["after"]
+    assert after["jitter"] <= 237  # the CMU walks and run here read 108-237
+    assert after["skating_ratio"] <= 0.02
+    assert 0.25 <= after["arm_swing_m"] <= 0.6  # the CMU run 0.38, the walks 0.50-0.57
+
+
+def test_the_run_keeps_its_flight_phases():
+    clip = fill("run", "smooth", True)
+    airborne = lowest_points(clip) > AIRBORNE_CLEARANCE_M
+    flights = np.flatnonzero(np.diff(airborne.astype(int)) == 1)
+    assert len(flights) >= 4  # one per stride: both feet off the ground
+
+
+@pytest.mark.parametrize("style", [s.name for s in STYLES])
+def test_a_styled_walk_does_not_skate(style):
+    row = motion_row(fill(f"walk, {style}", "smooth", True))
+    assert row["skating_ratio"] <= 0.02 and row["penetration_mm"] <= 2.0
 
 
 def test_every_style_has_a_walk_and_a_run_row_and_unknown_rows_are_refused():
