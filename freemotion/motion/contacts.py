@@ -339,7 +339,8 @@ def clean_contacts(clip: Clip, surface: Surface | None = None,
         w_h = np.zeros(n)
         goal_h = np.zeros((n, 3))
         keyset = set(int(k) for k in clip.meta.get("keyframe_frames", []))
-        for s, e in _runs(mask):
+        runs = _runs(mask)
+        for r, (s, e) in enumerate(runs):
             frames = range(s, e + 1)
             at = next((f for f in frames if f in keyset), None)
             if at is None:
@@ -351,10 +352,15 @@ def clean_contacts(clip: Clip, surface: Surface | None = None,
                 point[2] = float(surf(point[None, :2])[0]) + rest[eff.joint]
             report.spans.append(ContactSpan(eff.joint, int(s), int(e),
                                             (float(point[0]), float(point[1]), float(point[2]))))
-            # a side next to a flight phase eases as fast as the height (no long ramp cut
-            # off by the flight)
-            ease_in = ease if airborne[max(0, s - ease_h_long):s].any() else ease_h_long
-            ease_out = ease if airborne[e + 1:e + ease_h_long + 1].any() else ease_h_long
+            # A side next to a flight phase eases as fast as the height (no long ramp cut
+            # off by the flight); between two contacts of one effector each side takes at
+            # most half the gap (overlapping ramps toward two places would jump between them).
+            gap_in = s - runs[r - 1][1] - 1 if r > 0 else n
+            gap_out = runs[r + 1][0] - e - 1 if r + 1 < len(runs) else n
+            ease_in = ease if airborne[max(0, s - ease_h_long):s].any() else max(
+                ease, min(ease_h_long, gap_in // 2))
+            ease_out = ease if airborne[e + 1:e + ease_h_long + 1].any() else max(
+                ease, min(ease_h_long, gap_out // 2))
             for f in range(max(0, s - ease_in), min(n - 1, e + ease_out) + 1):
                 wh = 0.0 if airborne[f] and not (s <= f <= e) else _ramp(f, s, e, ease_in,
                                                                          ease_out)
