@@ -126,9 +126,10 @@ STAND: dict[str, float] = {}
 ARMS_REST: dict[str, float] = {}
 
 
-#: Neutral gaits, chosen against the CMU walks and run (bench/results/2026-12-23-motion.md):
-#: a walk of about 1.35 m/s at 120 steps/min (1.25 m/s with its shorter first and last steps)
-#: and a run of about 2.7 m/s at 170 steps/min.
+#: Neutral gaits, chosen against the CMU walks and run (bench/results/2026-12-23-motion.md,
+#: 2026-12-24-run-jitter.md): a walk of about 1.35 m/s at 120 steps/min (1.25 m/s with its
+#: shorter first and last steps) and a run of about 3.2 m/s at 150 steps/min (2.9 m/s and 165
+#: steps/min between the first and the last foot strike, its braking step included).
 WALK_STEP_S = 0.25  # per keyframe, two keyframes a step
 WALK_STEPS = 5  # full steps between the first (shorter) one and the terminal step
 #: The first steps from standing are shorter (gait initiation, as a fraction of a full step):
@@ -207,6 +208,9 @@ def _run(lift: float = 0.06, speed: float = 3.2) -> tuple[Step, ...]:
     """Push-off, flight and landing keyframes; the pelvis advances at about ``speed`` (m/s) in
     flight as the stance legs carry it, so the pace stays even."""
     arms = {"elb_l": 80, "elb_r": 80, "spine": 8}
+    # The stance leg's sweep from landing to push-off carries the pelvis about 0.64 m: in
+    # 0.2 s that is the flight's 3.2 m/s (in 0.15 s it was 4.3 m/s between flights at 3 m/s,
+    # a speed jump every step).
     flight_s, land_s, stance_s = 0.1, 0.1, 0.2
     step_s = flight_s + land_s + stance_s
 
