@@ -10,6 +10,7 @@ for offline runs and tests, not an open-set model.
 
 from __future__ import annotations
 
+import math
 import re
 from dataclasses import dataclass, field, replace
 from typing import Any
@@ -40,9 +41,12 @@ class Motion:
         return re.search(self.pattern, text) is not None
 
 
-#: Posture angles scaled by a style's amplitude (the rest are offsets/placement).
+#: Posture angles scaled by a style's amplitude (the rest are offsets/placement). Not the
+#: ankles: they pitch the foot against the ground (the heel strikes toes up, the push-off is
+#: on the toes) whatever the stride; a flatter foot of a shorter stride came down toes first
+#: and skimmed the ground before and after its contacts.
 DYNAMIC = ("hip_l", "hip_r", "knee_l", "knee_r", "sh_l", "sh_r", "sh_out_l", "sh_out_r",
-           "elb_l", "elb_r", "spine", "spine_twist", "chest", "neck", "ankle_l", "ankle_r")
+           "elb_l", "elb_r", "spine", "spine_twist", "chest", "neck")
 
 
 @dataclass(frozen=True)
@@ -122,9 +126,10 @@ STAND: dict[str, float] = {}
 ARMS_REST: dict[str, float] = {}
 
 
-#: Neutral gaits, chosen against the CMU walks and run (bench/results/2026-12-23-motion.md):
-#: a walk of about 1.35 m/s at 120 steps/min (1.25 m/s with its shorter first and last steps)
-#: and a run of about 2.7 m/s at 170 steps/min.
+#: Neutral gaits, chosen against the CMU walks and run (bench/results/2026-12-23-motion.md,
+#: 2026-12-24-run-jitter.md): a walk of about 1.35 m/s at 120 steps/min (1.25 m/s with its
+#: shorter first and last steps) and a run of about 3.2 m/s at 150 steps/min (2.9 m/s and 165
+#: steps/min between the first and the last foot strike, its braking step included).
 WALK_STEP_S = 0.25  # per keyframe, two keyframes a step
 WALK_STEPS = 5  # full steps between the first (shorter) one and the terminal step
 #: The first steps from standing are shorter (gait initiation, as a fraction of a full step):
@@ -141,6 +146,9 @@ END_REACH = (0.8, 0.6)
 #: foot before the first contact, so the pelvis gains speed over two keyframes, not one.
 START_LEAN_DEG = 8.0
 RUN_STEPS = 4
+#: The run's arms swing about this shoulder angle by this much (deg), as a cosine over each
+#: step: forward at the push-off of the arm's own leg, back at the other's.
+ARM_MID_DEG, ARM_SWING_DEG = 2.0, 45.0
 
 
 def _walk(step: float = 30.0, back: float = 23.0, arm: float = 36.0) -> tuple[Step, ...]:
@@ -196,34 +204,45 @@ def _walk(step: float = 30.0, back: float = 23.0, arm: float = 36.0) -> tuple[St
     return (*steps, stop)
 
 
-def _run(lift: float = 0.06, speed: float = 3.0) -> tuple[Step, ...]:
+def _run(lift: float = 0.06, speed: float = 3.2) -> tuple[Step, ...]:
     """Push-off, flight and landing keyframes; the pelvis advances at about ``speed`` (m/s) in
     flight as the stance legs carry it, so the pace stays even."""
-    arms = {"elb_l": 95, "elb_r": 95, "spine": 8}
-    flight_s, land_s, stance_s = 0.1, 0.1, 0.15
+    arms = {"elb_l": 80, "elb_r": 80, "spine": 8}
+    # The stance leg's sweep from landing to push-off carries the pelvis about 0.64 m: in
+    # 0.2 s that is the flight's 3.2 m/s (in 0.15 s it was 4.3 m/s between flights at 3 m/s,
+    # a speed jump every step).
+    flight_s, land_s, stance_s = 0.1, 0.1, 0.2
+    step_s = flight_s + land_s + stance_s
+
+    def arm(t: float) -> float:
+        """Shoulder angle (deg) of the arm that is forward at push-off, ``t`` s after it."""
+        return ARM_MID_DEG + ARM_SWING_DEG * math.cos(math.pi * t / step_s)
 
     def flight(front: str) -> Step:
         f, b = front[0], ("r" if front == "left" else "l")
         return Step(P(None, advance=speed * flight_s, lift=lift,
                       **{f"hip_{f}": 40, f"knee_{f}": 55, f"hip_{b}": -15, f"knee_{b}": 75,
-                         f"sh_{b}": 36, f"sh_{f}": -32, **arms}), flight_s,
+                         f"sh_{b}": arm(flight_s), f"sh_{f}": 2 * ARM_MID_DEG - arm(flight_s),
+                         **arms}), flight_s,
                     f"Both feet are off the ground in the flight phase, the {front} knee "
                     f"drives forward and the rear heel folds up")
 
     def land(front: str) -> Step:
         f, b = front[0], ("r" if front == "left" else "l")
+        t = flight_s + land_s
         return Step(P(None, advance=speed * land_s, **{f"hip_{f}": 26, f"knee_{f}": 22,
                                                         f"ankle_{f}": 5, f"hip_{b}": 5,
-                                                        f"knee_{b}": 95, f"sh_{b}": 26,
-                                                        f"sh_{f}": -22, **arms}), land_s,
+                                                        f"knee_{b}": 95, f"sh_{b}": arm(t),
+                                                        f"sh_{f}": 2 * ARM_MID_DEG - arm(t),
+                                                        **arms}), land_s,
                     f"Running: the {front} foot lands under the body, the knee bent to absorb "
                     f"the landing, the rear heel folded up; the arms pump opposite to the legs")
 
     def push(front: str, dt: float = stance_s) -> Step:
         f, b = front[0], ("r" if front == "left" else "l")
         return Step(P(front, **{f"hip_{f}": -30, f"knee_{f}": 12, f"ankle_{f}": -25,
-                                f"hip_{b}": 45, f"knee_{b}": 80, f"sh_{f}": 40, f"sh_{b}": -36,
-                                **arms}), dt,
+                                f"hip_{b}": 45, f"knee_{b}": 80, f"sh_{f}": arm(0.0),
+                                f"sh_{b}": 2 * ARM_MID_DEG - arm(0.0), **arms}), dt,
                     f"The {front} leg extends behind and pushes off from the toes while the "
                     f"other thigh drives forward and up")
 
@@ -235,8 +254,27 @@ def _run(lift: float = 0.06, speed: float = 3.0) -> tuple[Step, ...]:
         if i < RUN_STEPS - 1:
             steps.append(push(front))
         stance = front
-    steps.append(Step(P(stance, hip_l=5, hip_r=5, knee_l=8, knee_r=8), 0.5,
-                      "The humanoid slows down, brings the feet together and stands upright"))
+    # Braking (a runner stops over a step, not on the landing foot): the last stance carries
+    # the body over the landing foot while the rear leg swings through, the rear heel touches
+    # down ahead, and the other foot lifts to close beside it.
+    s, r = stance[0], ("r" if stance == "left" else "l")
+    other = "right" if stance == "left" else "left"
+    steps += [
+        Step(P(stance, **{f"hip_{s}": -8, f"knee_{s}": 15, f"hip_{r}": 30, f"knee_{r}": 60,
+                          f"ankle_{r}": 5, "elb_l": 70, "elb_r": 70, "spine": 6}), 0.2,
+             f"The body slows down over the {stance} foot while the {other} leg swings "
+             "through"),
+        Step(P(stance, **{f"hip_{r}": 20, f"knee_{r}": 4, f"ankle_{r}": 8, f"hip_{s}": -15,
+                          f"knee_{s}": 14, f"ankle_{s}": -10, "elb_l": 40, "elb_r": 40,
+                          "spine": 4}), 0.2,
+             f"The {other} heel touches the ground ahead, braking"),
+        Step(P(other, **{f"hip_{s}": 12, f"knee_{s}": 25, f"ankle_{s}": 12, f"hip_{r}": 8,
+                         f"knee_{r}": 3, "elb_l": 15, "elb_r": 15, "spine": 3}), 0.3,
+             f"The body comes to rest over the {other} foot while the {stance} foot lifts to "
+             "come forward"),
+        Step(P(other, hip_l=-1, hip_r=-1), 0.4,
+             "The lifted foot closes beside the standing one and the humanoid stands upright"),
+    ]
     return tuple(steps)
 
 
