@@ -195,6 +195,11 @@ def generate(
     director: bool = typer.Option(None, "--director/--no-director",
                                   help="Plan sub-motions first / never (the paper's single "
                                   "pass); default: when TEXT puts parts in order."),
+    image_size: int = typer.Option(None, "--image-size", show_default="512",
+                                   help="Side in pixels of the pictures the agents see."),
+    designer_images: int = typer.Option(None, "--designer-images", show_default="2",
+                                        help="Latest pictures the designer sees (0: all, as "
+                                        "in the paper)."),
     policy: str = typer.Option(None, "--policy", help="Learned tracker checkpoint."),
     tracker_options: str = typer.Option(None, "--tracker-options",
                                         help='Tracker options as JSON, e.g. \'{"samples": 32}\'.'),
@@ -248,7 +253,8 @@ def generate(
                             ("--commands-per-part", commands_per_part),
                             ("--temperature", temperature), ("--ablation", ablation),
                             ("--policy", policy), ("--tracker-options", tracker_options),
-                            ("--interpolation", interpolation)):
+                            ("--interpolation", interpolation), ("--image-size", image_size),
+                            ("--designer-images", designer_images)):
                 if v is not None:
                     argv += [flag, str(v)]
             if director is not None:
@@ -266,7 +272,7 @@ def generate(
                 text, llm=llm, scene=scene, out=folder, tracker=tracker, resume=bool(resume),
                 max_keyframes=max_keyframes, commands_per_part=commands_per_part, seed=seed,
                 temperature=temperature, ablation=ablation, director=director,
-                no_cache=not cache,
+                image_size=image_size, designer_images=designer_images, no_cache=not cache,
                 interpolation=interpolation, contact_cleanup=contact_cleanup,
                 preview=preview, policy=policy,
                 tracker_options=options,

@@ -53,6 +53,8 @@ def generate(
     ablation: str | None = None,
     task: str | None = None,
     director: bool | None = None,
+    image_size: int | None = None,
+    designer_images: int | None = None,
     fps: float = 20.0,
     interpolation: str = "smooth",
     contact_cleanup: bool = True,
@@ -79,6 +81,9 @@ def generate(
         director: plan the instruction's sub-motions first and design them one after another
             (True), never (False: the paper's single pass), or None: when the instruction puts
             several parts in order ("…, then …"). Up to 60 s of motion.
+        image_size: side (px) of the pictures the agents see (default 512).
+        designer_images: the latest pictures the designer's conversation keeps (default 2;
+            0: every picture, as in the paper).
         interpolation: how keyframes are filled in, ``smooth`` (velocity-smooth, ballistic in
             flight) or ``linear`` (the paper's; :mod:`freemotion.motion.interpolate`).
         contact_cleanup: plant feet and hands and keep the body above the ground before
@@ -120,7 +125,8 @@ def generate(
             request = stages.KeyframeRequest(
                 text, llm=llm, max_keyframes=max_keyframes, commands_per_part=commands_per_part,
                 seed=seed, temperature=temperature, ablation=ablation, task=task,
-                no_cache=no_cache, director=director)
+                no_cache=no_cache, director=director, image_size=image_size,
+                designer_images=designer_images)
             run = stages.keyframes(ctx, request, parts)
             kinematic = stages.interpolate(ctx, run, fps, filling, scene_obj)
             tracked = stages.track(ctx, kinematic, scene_obj, tracker_name, options)

@@ -105,6 +105,8 @@ class KeyframeRequest:
     #: The director: True, False (the paper's single pass) or None (when the instruction puts
     #: several parts in order).
     director: bool | None = None
+    #: Latest pictures the designer's conversation keeps (None: the agents' default, 2).
+    designer_images: int | None = None
 
 
 class _Stage:
@@ -145,6 +147,7 @@ def keyframes(ctx: StageContext, request: KeyframeRequest,
                 max_keyframes=request.max_keyframes, commands_per_part=request.commands_per_part,
                 seed=request.seed, temperature=request.temperature, ablation=request.ablation,
                 task=request.task, image_size=request.image_size, director=request.director,
+                designer_images=request.designer_images,
                 resume=ctx.resume and ctx.folder.exists(STATE), no_cache=request.no_cache,
                 scene=parts, progress=ctx.progress)
         if run.notice:

@@ -167,3 +167,17 @@ def test_resume_after_an_interruption_during_the_exports(stopped_in_tracking, tm
         assert after[name] != before[name], name  # written again
     assert report.stages["tracking"] == stopped.stages["tracking"]
     assert_finished_from(path, report)
+
+
+def test_generate_sets_the_agents_picture_size_and_the_designers_picture_history(tmp_path):
+    from PIL import Image
+
+    out = tmp_path / "run"
+    result = CliRunner().invoke(app, ["generate", "a person waves", "--llm", "builtin",
+                                      "--tracker", "none", "--no-preview", "--out", str(out),
+                                      "--image-size", "160", "--designer-images", "1"])
+    assert result.exit_code == 0, result.output
+    settings = json.loads((out / "keyframes.json").read_text())["settings"]
+    assert settings["image_size"] == 160 and settings["designer_images"] == 1
+    pictures = sorted((out / "images").glob("kf*.png"))
+    assert pictures and {Image.open(p).size for p in pictures} == {(160, 160)}
