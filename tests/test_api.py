@@ -224,17 +224,15 @@ def test_a_lock_held_by_a_killed_but_unreaped_process_is_taken_over(tmp_path):
     import subprocess
     import sys
     import time
-    from pathlib import Path
 
-    from freemotion.pipeline.run_folder import LOCK, RunFolder
+    from freemotion.pipeline.run_folder import LOCK, RunFolder, _zombie
 
     folder = RunFolder.open(tmp_path / "run", resume=False)
     other = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"])
     try:
         other.send_signal(signal.SIGKILL)
         for _ in range(100):  # dead, not reaped: /proc still lists it, as a zombie
-            stat = Path(f"/proc/{other.pid}/stat")
-            if not stat.exists() or stat.read_text().rsplit(")", 1)[1].split()[0] == "Z":
+            if _zombie(other.pid):
                 break
             time.sleep(0.05)
         (folder.path / LOCK).write_text(str(other.pid))

@@ -84,10 +84,9 @@ class Segment:
 
 @dataclass(frozen=True)
 class SegmentRecord:
-    """A designed sub-motion: its :class:`Segment`, the keyframes
-    it made (``first_keyframe``..``last_keyframe``; none when ``first > last``), its start and
-    end times (s) and why its designer stopped (``done``, ``max_keyframes``,
-    ``max_duration``)."""
+    """A designed sub-motion: its :class:`Segment`, the keyframes it made
+    (``first_keyframe``..``last_keyframe``; none when ``first > last``), its start and end times
+    (s) and why its designer stopped (``done``, ``max_keyframes``, ``max_duration``)."""
 
     segment: Segment
     first_keyframe: int

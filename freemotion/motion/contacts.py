@@ -397,20 +397,13 @@ def clean_contacts(clip: Clip, surface: Surface | None = None,
             ji = SKELETON.index[eff.joint]
             held_at = holds[eff.joint]
             for f in np.flatnonzero((w > 0) | (held_at >= 0) | (w_h > 0)):
-                if w[f] <= 0.0:  # held in place only: the interpolated height and sole
-                    have = km.joint_positions(out[f])[ji]
-                    keep = km.body_rotations()[ji]
-                    target = have.copy()
-                    target[:2] = w_h[f] * goal_h[f, :2] + (1.0 - w_h[f]) * have[:2]
-                    if held_at[f] >= 0:
-                        target[:2] = km.joint_positions(out[held_at[f]])[ji][:2]
-                    out[f] = solver.reach(out[f], eff, target, keep)
-                    continue
                 have = km.joint_positions(out[f])[ji]
                 have_rot = km.body_rotations()[ji]
-                rot_t = None
+                rot_t: np.ndarray | None = None
                 want = goal[f]
-                if eff.flat:
+                if w[f] <= 0.0:  # held in place or easing sideways only: the interpolated
+                    want, rot_t = goal_h[f], have_rot  # height and sole
+                elif eff.flat:
                     pair = Rotation.from_matrix(np.stack([have_rot, rot_goal[f]]))
                     rot_t = (pair[0] * Rotation.from_rotvec(
                         w_rot[f] * (pair[0].inv() * pair[1]).as_rotvec())).as_matrix()
@@ -422,8 +415,8 @@ def clean_contacts(clip: Clip, surface: Surface | None = None,
                 if held_at[f] >= 0:
                     target[:2] = km.joint_positions(out[held_at[f]])[ji][:2]
                 out[f] = solver.reach(out[f], eff, target, rot_t)
-                reached = km.joint_positions(out[f])[ji]
                 if w[f] >= 1.0:
+                    reached = km.joint_positions(out[f])[ji]
                     short[f] = max(short[f], float(reached[2] - target[2]))
         return out, short
 

@@ -231,6 +231,7 @@ class _Planner:
         self.root = sim.layout.root_qpos
         self.feet = np.array([SKELETON.index[n] for n in FEET])
         self.torso_frame = tuple(SKELETON.index[n] for n in TORSO_FRAME)
+        self.ref_torso = body_frames(ref.body_pos, self.torso_frame)  # once per clip
         self.head = SKELETON.index["head"]
         self.std = cfg.noise * (noise_scale() if cfg.per_joint_noise else np.ones((23, 3)))
         self.offsets = (cfg.feedforward * feedforward_at_steps(ref) if cfg.feedforward
@@ -400,7 +401,8 @@ class _Planner:
              + wts.root_height * dh + wts.root_rot * drot + wts.joints * dj + wts.root_vel * dv
              + wts.feet * err[:, :, self.feet].mean(-1) + wts.fall * (d_world > 0.35))
         if wts.torso:
-            c = c + wts.torso * frame_angle(pos, rpos, self.torso_frame)
+            c = c + wts.torso * frames_angle(body_frames(pos, self.torso_frame),
+                                             self.ref_torso[steps][None])
         if wts.head:
             h = self.head
             off = (pos[:, :, h, :2] - pos[:, :, 0, :2]) - (rpos[:, :, h, :2] - rpos[:, :, 0, :2])
@@ -409,7 +411,7 @@ class _Planner:
         return np.where(np.isfinite(total), total, np.inf)
 
 
-def _frame(pos: np.ndarray, joints: tuple[int, ...]) -> np.ndarray:
+def body_frames(pos: np.ndarray, joints: tuple[int, ...]) -> np.ndarray:
     """(..., 3, 3) orthonormal frames (rows) from joints a→b (first axis) and c→d (second,
     made orthogonal to the first) of joint positions ``pos`` (..., J, 3)."""
     a, b, c, d = joints
@@ -421,11 +423,16 @@ def _frame(pos: np.ndarray, joints: tuple[int, ...]) -> np.ndarray:
     return np.stack([e1, e2, np.cross(e1, e2)], axis=-2)
 
 
+def frames_angle(frames: np.ndarray, ref_frames: np.ndarray) -> np.ndarray:
+    """Rotation angle (rad) between frames (..., 3, 3) of :func:`body_frames` (broadcast)."""
+    trace = np.sum(frames * ref_frames, axis=(-2, -1))
+    return np.arccos(np.clip((trace - 1.0) / 2.0, -1.0, 1.0))
+
+
 def frame_angle(pos: np.ndarray, ref_pos: np.ndarray, joints: tuple[int, ...]) -> np.ndarray:
     """Rotation angle (rad) between the body frames that ``joints`` (a, b, c, d; see
-    :func:`_frame`) give in ``pos`` and in ``ref_pos`` (both (..., J, 3), broadcast)."""
-    trace = np.sum(_frame(pos, joints) * _frame(ref_pos, joints), axis=(-2, -1))
-    return np.arccos(np.clip((trace - 1.0) / 2.0, -1.0, 1.0))
+    :func:`body_frames`) give in ``pos`` and in ``ref_pos`` (both (..., J, 3), broadcast)."""
+    return frames_angle(body_frames(pos, joints), body_frames(ref_pos, joints))
 
 
 def knot_interpolation(windows: int, knots: int) -> np.ndarray:

@@ -11,6 +11,7 @@ from freemotion.motion.bvh import BvhError, parse_bvh, read_bvh
 from freemotion.motion.export_bvh import export_bvh, joint_names, local_rotations_agent
 from freemotion.motion.interpolate import interpolate_keyframes
 from freemotion.motion.retarget import RetargetError, detect_map, retarget
+from tests.support.clips import random_keyframe_clip
 
 GOOD = """HIERARCHY
 ROOT Hips
@@ -99,15 +100,7 @@ def test_unknown_skeleton_lists_joints():
 
 
 def _walkish_clip():
-    rng = np.random.default_rng(7)
-    keys = []
-    for k in range(4):
-        p = Pose.standing()
-        mid, half = (HINGE_LO + HINGE_HI) / 2, (HINGE_HI - HINGE_LO) / 2 * 0.6
-        p.angles = rng.uniform(mid - half, mid + half)
-        p.root_pos = np.array([0.3 * k, 0.05 * k, 0.9])
-        keys.append(p)
-    return interpolate_keyframes(keys, [0.3, 0.4, 0.3])
+    return random_keyframe_clip(7, (0.3, 0.05))
 
 
 @pytest.mark.parametrize("names", ["ours", "mixamo"])

@@ -13,12 +13,13 @@ from scipy.spatial.transform import Rotation
 from typer.testing import CliRunner
 
 from freemotion.body.frames import YUP_FROM_ZUP, mj_to_agent
-from freemotion.body.pose import HINGE_HI, HINGE_LO, Pose
+from freemotion.body.pose import Pose
 from freemotion.body.skeleton import END_SITES, SKELETON
 from freemotion.motion.bvh import Bvh, BvhJoint, read_bvh, write_bvh
 from freemotion.motion.export_target import export_target_bvh, retarget_to_target
 from freemotion.motion.interpolate import interpolate_keyframes
 from freemotion.motion.retarget import MAPS_BY_NAME, RetargetError
+from tests.support.clips import random_keyframe_clip
 
 MIXAMO = {ours: alts[0] for ours, alts in MAPS_BY_NAME["mixamo"].joints.items()}
 #: Per-bone length factors of the target against ours, and its unit (cm).
@@ -101,16 +102,7 @@ def mixamo_target(up: str = "y") -> Bvh:
 
 
 def moving_clip():
-    rng = np.random.default_rng(11)
-    keys = []
-    for k in range(4):
-        p = Pose.standing()
-        mid, half = (HINGE_LO + HINGE_HI) / 2, (HINGE_HI - HINGE_LO) / 2 * 0.6
-        p.angles = rng.uniform(mid - half, mid + half)
-        p.root_pos = np.array([0.3 * k, 0.1 * k, 0.9])
-        p.root_quat = Rotation.from_euler("z", 40.0 * k, degrees=True).as_quat()[[3, 0, 1, 2]]
-        keys.append(p)
-    return interpolate_keyframes(keys, [0.3, 0.4, 0.3])
+    return random_keyframe_clip(11, (0.3, 0.1), turn_deg=40.0)
 
 
 #: (our bone start, our bone end, target bone start, target bone end)

@@ -163,7 +163,8 @@ def _walk(step: float = 30.0, back: float = 23.0, arm: float = 36.0) -> tuple[St
                     f"The {front} heel touches the ground one step ahead while the other foot "
                     f"pushes off behind; the arms swing opposite to the legs")
 
-    def passing(swing: str, dt: float, reach: float = 1.0, stance_hip: float = 0.0) -> Step:
+    def passing(swing: str, dt: float, reach: float = 1.0, stance_hip: float = 0.0,
+                general: str | None = None) -> Step:
         s, t = swing[0], ("r" if swing == "left" else "l")
         stance = "right" if swing == "left" else "left"
         # The stance thigh upright: the pelvis passes over the supporting foot at mid-stance,
@@ -172,7 +173,7 @@ def _walk(step: float = 30.0, back: float = 23.0, arm: float = 36.0) -> tuple[St
         return Step(P(stance, **{f"hip_{s}": 30 * reach, f"knee_{s}": 65 * reach,
                                  f"ankle_{s}": 12, f"hip_{t}": stance_hip, f"knee_{t}": 3,
                                  "elb_l": 15, "elb_r": 15, "spine": 3}), dt,
-                    f"The {swing} leg swings forward past the standing "
+                    general or f"The {swing} leg swings forward past the standing "
                     f"{'right' if swing == 'left' else 'left'} "
                     f"leg with the knee bent, the body passes over the supporting foot")
 
@@ -180,22 +181,20 @@ def _walk(step: float = 30.0, back: float = 23.0, arm: float = 36.0) -> tuple[St
     # left one, so the pelvis gathers speed before the first contact; the terminal passing
     # lifts the rear foot so that it closes beside the front one in the air, not by sliding.
     steps: list[Step] = [passing("right", 0.35, stance_hip=-START_LEAN_DEG)]
+    # One reach per contact: the shorter first steps, the full ones, the shorter last steps.
+    reaches = (*START_REACH, *(1.0,) * (WALK_STEPS + 1 - len(START_REACH) - len(END_REACH)),
+               *END_REACH)
     front = "right"
-    for i in range(WALK_STEPS + 1):
+    for i, reach in enumerate(reaches):
         front = "right" if i % 2 == 0 else "left"
-        last = i == WALK_STEPS
-        reach = (START_REACH[i] if i < len(START_REACH)
-                 else END_REACH[i - WALK_STEPS - 1] if i > WALK_STEPS - len(END_REACH)
-                 else 1.0)
-        steps.append(contact(front, WALK_STEP_S, reach))
         rear = "left" if front == "right" else "right"
-        if last:
-            # Braking: the rear foot lifts only to close, over a longer interval.
-            steps.append(Step(passing(rear, 0.0, 0.6, stance_hip=8.0).posture, 1.2 * WALK_STEP_S,
-                              f"The body slows down over the {front} foot while the {rear} "
-                              "foot lifts to come forward"))
-        else:
+        steps.append(contact(front, WALK_STEP_S, reach))
+        if i < len(reaches) - 1:
             steps.append(passing(rear, WALK_STEP_S))
+        else:  # braking: the rear foot lifts only to close, over a longer interval
+            steps.append(passing(rear, 1.2 * WALK_STEP_S, 0.6, stance_hip=8.0,
+                                 general=f"The body slows down over the {front} foot while "
+                                 f"the {rear} foot lifts to come forward"))
     # Both thighs a little back: the pelvis ends over the front of the feet as a standing
     # person's centre of mass is (a few centimetres ahead of the ankles).
     stop = Step(P(front, hip_l=-1, hip_r=-1), 0.4,
