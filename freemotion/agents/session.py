@@ -454,6 +454,9 @@ class _Session:
         self.store = store
         self.say = say
         self.notice = notice
+        # Each record's dict, built once: a record is not changed after it is appended, and
+        # the checkpoint after every body part would otherwise rebuild them all.
+        self._record_dicts: dict[int, tuple[KeyframeRecord, dict[str, Any]]] = {}
         self.km = KinematicModel()
         pool: list[dict[str, Any]] = []
         self.plan: list[Segment] | None = None
@@ -508,7 +511,7 @@ class _Session:
         renders = self.renders + (observer.renders if observer else 0)
         self.store.write(files.STATE, {
             "format": STATE_FORMAT, "settings": self.settings.to_dict(), "model": self.model.name,
-            "keyframes": [k.to_dict() for k in self.keyframes], "current": self.current,
+            "keyframes": self._keyframe_dicts(), "current": self.current,
             "designer_turns": [t.to_dict() for t in self.designer_turns],
             "plan": [g.to_dict() for g in self.plan] if self.plan is not None else None,
             "director_ran": self.director_ran, "segment": self.segment,
@@ -522,13 +525,24 @@ class _Session:
             self._write_report(render_s, renders)
 
     def _write_keyframes(self) -> None:
+        # Indented (readable) once the run has ended; compact while it runs, where it is
+        # rewritten after every keyframe and the indenting encoder is ten times slower.
         self.store.write(files.KEYFRAMES, {
             "format": KEYFRAMES_FORMAT, "instruction": self.settings.instruction,
             "model": self.model.name, "settings": self.settings.to_dict(),
             "stop_reason": self.stop_reason or "running",
             "plan": [g.to_dict() for g in self.plan or []],
             "segments": [g.to_dict() for g in self.segments],
-            "keyframes": [k.to_dict() for k in self.keyframes]})
+            "keyframes": self._keyframe_dicts()}, compact=self.stop_reason is None)
+
+    def _keyframe_dicts(self) -> list[dict[str, Any]]:
+        out = []
+        for k in self.keyframes:
+            hit = self._record_dicts.get(id(k))
+            if hit is None:  # the cache holds the record, so its id is never reused
+                hit = self._record_dicts[id(k)] = (k, k.to_dict())
+            out.append(hit[1])
+        return out
 
     def _write_report(self, render_s: float, renders: int) -> dict[str, Any]:
         s = self.stats

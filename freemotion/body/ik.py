@@ -57,6 +57,14 @@ def hinges_of(joints: tuple[str, ...] | list[str]) -> list[tuple[int, int]]:
     return out
 
 
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``np.cross`` over the last axis of broadcast (..., 3) arrays, without its per-call
+    axis bookkeeping, which costs more than the product on the IK's small arrays."""
+    a1, a2, a3 = a[..., 0], a[..., 1], a[..., 2]
+    b1, b2, b3 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a2 * b3 - a3 * b2, a3 * b1 - a1 * b3, a1 * b2 - a2 * b1], axis=-1)
+
+
 class PositionIK:
     """Reusable solver bound to one :class:`KinematicModel`."""
 
@@ -116,7 +124,7 @@ class PositionIK:
             points = data.xpos[bodies].copy()
             axes = data.xaxis[jnt_ids]
             anchors = data.xanchor[jnt_ids]
-            jac = np.cross(axes[None, :, :], points[:, None, :] - anchors[None, :, :])
+            jac = _cross(axes[None, :, :], points[:, None, :] - anchors[None, :, :])
             jac *= affects[:, :, None]  # a hinge moves only the targets below it
             jac = jac.transpose(0, 2, 1).reshape(-1, len(q))
             e = err.reshape(-1)

@@ -41,6 +41,12 @@ KEY_LIGHT_OFFSET_M = np.array([2.0, 1.2, 4.5])
 #: Model extent (metres) written into <statistic>: sets the directional shadow map's coverage
 #: (times <map shadowclip>) and the clip planes (times znear/zfar).
 SHADOW_EXTENT_M = 5.0
+#: Facets of the capsules, spheres and ellipsoids (MuJoCo's <quality numslices numstacks>,
+#: defaults 28 and 16). At the pictures' sizes a limb is some 25 px wide and the coarser
+#: mesh changes the picture by 0.15 of 255 on average (no edge is visible), while the
+#: software rasteriser draws every facet twice (shadow map and picture): 34 -> 26 ms per 512²
+#: picture with shadows on the 2-core CPU machine (bench/results/2026-12-24-agents.md).
+MESH_SLICES, MESH_STACKS = 16, 8
 
 #: Arrow colours: pure, saturated, unlit (emission 1) so they stay pure in the picture.
 GREEN_RGBA = (0.0, 1.0, 0.0, 1.0)
@@ -142,7 +148,8 @@ def look_parts(width: int, height: int, *, shadow_size: int, offsamples: int,
     extra = (
         "<visual>"
         f'<global offwidth="{width}" offheight="{height}" fovy="{fovy_deg:.6g}"/>'
-        f'<quality shadowsize="{shadow_size}" offsamples="{offsamples}"/>'
+        f'<quality shadowsize="{shadow_size}" offsamples="{offsamples}" '
+        f'numslices="{MESH_SLICES}" numstacks="{MESH_STACKS}"/>'
         '<headlight ambient="0.35 0.35 0.35" diffuse="0.25 0.25 0.25" specular="0 0 0"/>'
         '<map znear="0.01" zfar="15" shadowclip="1"/>'
         '<rgba haze="0.93 0.94 0.96 1"/>'
