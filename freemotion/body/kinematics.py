@@ -97,6 +97,22 @@ class KinematicModel:
             self.set_pose(pose)
         return float(lowest_geom_point(self.model, self.data))
 
+    def skin_distance(self, joint: str, point: np.ndarray, pose: Pose | None = None) -> float:
+        """Distance (m, 0 when inside) from a world ``point`` to the skin of ``joint``'s
+        body: the nearest of its colliding geoms (markers without contact are not skin)."""
+        if pose is not None:
+            self.set_pose(pose)
+        m, d = self.model, self.data
+        body = self.layout.body_ids[self.skeleton.index[joint]]
+        collides = (m.geom_contype != 0) | (m.geom_conaffinity != 0)
+        geoms = np.flatnonzero((m.geom_bodyid == body) & collides)
+        if len(geoms) == 0:
+            raise ValueError(f"the body of joint {joint!r} has no colliding geom")
+        p = np.asarray(point, dtype=float)
+        return max(0.0, min(point_geom_distance(p, int(m.geom_type[g]), m.geom_size[g],
+                                                d.geom_xpos[g], d.geom_xmat[g].reshape(3, 3))
+                            for g in geoms))
+
     def positions_batch(self, poses: list[Pose]) -> np.ndarray:
         """(T, 24, 3) joint positions for many poses, MuJoCo frame."""
         return np.stack([self.joint_positions(p) for p in poses])
@@ -125,3 +141,24 @@ def lowest_geom_point(model: mujoco.MjModel, data: mujoco.MjData,
             z = pos[2] - model.geom_rbound[g]
         low = min(low, z)
     return float(low)
+
+
+def point_geom_distance(point: np.ndarray, geom_type: int, size: np.ndarray, pos: np.ndarray,
+                        mat: np.ndarray) -> float:
+    """Signed distance (m, negative inside) from a world ``point`` to a sphere, capsule, box
+    or cylinder geom with MuJoCo ``size`` at world ``pos`` turned by ``mat`` (3 × 3; a capsule
+    or cylinder lies along its local z)."""
+    local = mat.T @ (np.asarray(point, dtype=float) - pos)
+    if geom_type == int(mujoco.mjtGeom.mjGEOM_SPHERE):
+        return float(np.linalg.norm(local) - size[0])
+    if geom_type == int(mujoco.mjtGeom.mjGEOM_CAPSULE):
+        axial = float(np.clip(local[2], -size[1], size[1]))
+        return float(np.linalg.norm(local - np.array([0.0, 0.0, axial])) - size[0])
+    if geom_type == int(mujoco.mjtGeom.mjGEOM_BOX):
+        q = np.abs(local) - size[:3]
+        return float(np.linalg.norm(np.maximum(q, 0.0)) + min(float(q.max()), 0.0))
+    if geom_type == int(mujoco.mjtGeom.mjGEOM_CYLINDER):
+        q = np.array([float(np.hypot(local[0], local[1])) - size[0], abs(local[2]) - size[1]])
+        return float(np.linalg.norm(np.maximum(q, 0.0)) + min(float(q.max()), 0.0))
+    raise ValueError(f"no point distance for MuJoCo geom type {geom_type} (sphere, capsule, "
+                     "box and cylinder have one)")

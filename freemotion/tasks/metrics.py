@@ -2,7 +2,9 @@
 
 * Human-scene interaction (paper, supplementary "Human Scene Interaction"): a trial succeeds
   when the target joint is within :data:`SUCCESS_DISTANCE_M` (20 cm) of the target point at the
-  end of the motion; the contact error is that distance.
+  end of the motion; the contact error is the distance from the point to the joint's body
+  surface (its skin), the joint-centre distance is kept beside it (see
+  :func:`contact_metrics`).
 * Stepping stones (ALLSTEPS): a run succeeds when every stone after the start platform is
   reached by a foot and the character never falls. A foot is on a stone in a frame when the
   centre of the foot (midway between the ankle and the toes joint) lies inside the stone's top
@@ -16,6 +18,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from freemotion.body.kinematics import KinematicModel
 from freemotion.body.skeleton import SKELETON
 from freemotion.motion.clip import Clip
 
@@ -33,19 +36,31 @@ FEET = (("left_ankle", "left_toes"), ("right_ankle", "right_toes"))
 
 
 def contact_error(clip: Clip, joint: str, target: np.ndarray, frame: int = -1) -> float:
-    """Distance (m) between ``joint`` and ``target`` (world point) at ``frame`` (default: the
-    last)."""
+    """Distance (m) between ``joint``'s centre and ``target`` (world point) at ``frame``
+    (default: the last): the paper's measure."""
     pos = clip.joint_positions()[frame, SKELETON.index[joint]]
     return float(np.linalg.norm(pos - np.asarray(target, dtype=float)))
 
 
-def contact_metrics(clip: Clip, joint: str, target: np.ndarray) -> dict:
-    """``contact_error_m`` at the end, ``success`` (within 20 cm) and the closest approach over
-    the clip (``min_distance_m``, for diagnosis)."""
+def contact_metrics(clip: Clip, joint: str, target: np.ndarray,
+                    km: KinematicModel | None = None) -> dict:
+    """At the end of ``clip``: ``contact_error_m``, the distance from ``target`` to the skin of
+    ``joint``'s body (:meth:`~freemotion.body.kinematics.KinematicModel.skin_distance`, 0 when
+    touching); ``joint_distance_m``, the paper's distance from the joint's centre, and
+    ``success``, that distance within 20 cm (paper); and over the clip the closest approach of
+    the joint's centre (``min_distance_m``, for diagnosis).
+
+    The skin is what touches: a seated pelvis joint rests 0.156 m above the seat (the hip
+    joints 0.091 m below it, the thighs 0.065 m thick) and a head on a pillow about 0.12 m from
+    it, so the joint's centre cannot come closer than that to a point of the object's surface,
+    whatever the motion."""
     pos = clip.joint_positions()[:, SKELETON.index[joint]]
-    dist = np.linalg.norm(pos - np.asarray(target, dtype=float), axis=-1)
+    target = np.asarray(target, dtype=float)
+    dist = np.linalg.norm(pos - target, axis=-1)
     err = float(dist[-1])
-    return {"contact_error_m": err, "success": bool(err <= SUCCESS_DISTANCE_M),
+    skin = (km or KinematicModel()).skin_distance(joint, target, clip.pose(clip.num_frames - 1))
+    return {"contact_error_m": skin, "joint_distance_m": err,
+            "success": bool(err <= SUCCESS_DISTANCE_M),
             "min_distance_m": float(dist.min()), "frames": int(clip.num_frames)}
 
 

@@ -13,6 +13,7 @@ import time
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from freemotion.body.kinematics import KinematicModel
 from freemotion.tasks import hsi, stepping
 from freemotion.tasks.cases import TASKS, Case, TaskError, select
 from freemotion.tasks.metrics import contact_metrics, stepping_metrics
@@ -60,12 +61,14 @@ def evaluate_hsi(case: Case, folder: Path, report: RunReport) -> dict:
     """Contact metrics of a HSI trial (see :mod:`freemotion.tasks.metrics`)."""
     clip, which = evaluated_clip(folder, report)
     joint, target = case.meta["joint"], case.meta["target"]
-    m = contact_metrics(clip, joint, target)
+    km = KinematicModel()
+    m = contact_metrics(clip, joint, target, km)
     if which == "tracked" and not (report.tracking is not None and report.tracking.success):
         m["success"] = False
         m["tracking_failed"] = True
-    kin = contact_metrics(_kinematic(folder), joint, target)
-    return {"clip": which, **m, "kinematic": {k: kin[k] for k in ("contact_error_m", "success")}}
+    kin = contact_metrics(_kinematic(folder), joint, target, km)
+    return {"clip": which, **m, "kinematic": {
+        k: kin[k] for k in ("contact_error_m", "joint_distance_m", "success")}}
 
 
 def evaluate_stepping(case: Case, folder: Path, report: RunReport) -> dict:

@@ -45,7 +45,7 @@ def _status(row: dict) -> str:
     return f"{row.get('status')}: {row.get('reason', '')}"
 
 
-def _mean(values: list[float]) -> float | None:
+def _mean(values: list[float | None]) -> float | None:
     vals = [v for v in values if v is not None]
     return float(np.mean(vals)) if vals else None
 
@@ -159,7 +159,8 @@ def style_table(rows: list[dict], info: dict) -> tuple[dict, str]:
 
 def hsi_summary(rows: list[dict]) -> dict:
     """Per task and overall: ``success_rate`` (fraction of the trials, a failed run counts as a
-    failure), ``contact_error_m`` (mean over the runs that produced a clip), the same on the
+    failure), ``contact_error_m`` and ``joint_distance_m`` (means over the runs that produced
+    a clip; see :func:`~freemotion.tasks.metrics.contact_metrics`), the same on the
     kinematic clips, counts and mean plausibility."""
     out: dict[str, Any] = {}
     for key, t in HSI_TASKS.items():
@@ -173,9 +174,12 @@ def hsi_summary(rows: list[dict]) -> dict:
             "clip": ev[0]["clip"] if ev else None,
             "success_rate": sum(bool(e["success"]) for e in ev) / len(mine),
             "contact_error_m": _mean([e["contact_error_m"] for e in ev]),
+            "joint_distance_m": _mean([e.get("joint_distance_m") for e in ev]),
             "kinematic": {
                 "success_rate": sum(bool(e["kinematic"]["success"]) for e in ev) / len(mine),
-                "contact_error_m": _mean([e["kinematic"]["contact_error_m"] for e in ev])},
+                "contact_error_m": _mean([e["kinematic"]["contact_error_m"] for e in ev]),
+                "joint_distance_m": _mean([e["kinematic"].get("joint_distance_m")
+                                           for e in ev])},
             "plausibility_mean": _plaus_means(mine)}
     per = [v for v in out.values()]
     total = sum(v["trials"] for v in per)
@@ -194,8 +198,10 @@ def hsi_table(rows: list[dict], info: dict) -> tuple[dict, str]:
     keys = [k for k in HSI_TASKS if k in summary]
     md = _header("Human-scene interaction", info, rows)
     clip = next((summary[k]["clip"] for k in keys if summary[k]["clip"]), None)
-    md += [f"Success: the target joint within 20 cm of the target point at the end of the motion; "
-           f"contact error: that distance (m). Our numbers are measured on the "
+    md += [f"Success: the target joint within 20 cm of the target point at the end of the motion "
+           f"(paper); contact error (CE): the distance from the point to that joint's body "
+           f"surface (m; the joint's centre lies inside the body, see docs/tasks.md); joint: the "
+           f"distance from the joint's centre (m). Our numbers are measured on the "
            f"**{clip or '—'}** clip"
            + (" (`--tracker none`)" if clip == "kinematic" else
               " (`motion_tracked.npz`; a run whose tracking failed counts as a failure)")
@@ -217,14 +223,17 @@ def hsi_table(rows: list[dict], info: dict) -> tuple[dict, str]:
     rate = 100 * o["success_rate"] if o["success_rate"] is not None else None
     md += ["", f"Overall: success rate {_f(rate)} %, "
            f"contact error {_f(o['contact_error_m'], 3)} m over {o['trials']} trials.", "",
-           "## Trials", "", "| trial | object | start (m) | status | contact error (m) | success "
-           "| kinematic error (m) |", "| --- | --- | --- | --- | --- | --- | --- |"]
+           "## Trials", "", "| trial | object | start (m) | status | contact error (m) | joint (m) "
+           "| success | kinematic error (m) | kinematic joint (m) |",
+           "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
     for r in rows:
         e = r.get("evaluation", {})
         m = r.get("meta", {})
         md.append(f"| {r['name']} | {m.get('target_name')} | {_f(m.get('start_distance_m'), 2)} | "
-                  f"{_status(r)} | {_f(e.get('contact_error_m'), 3)} | {_f(e.get('success'))} | "
-                  f"{_f(e.get('kinematic', {}).get('contact_error_m'), 3)} |")
+                  f"{_status(r)} | {_f(e.get('contact_error_m'), 3)} | "
+                  f"{_f(e.get('joint_distance_m'), 3)} | {_f(e.get('success'))} | "
+                  f"{_f(e.get('kinematic', {}).get('contact_error_m'), 3)} | "
+                  f"{_f(e.get('kinematic', {}).get('joint_distance_m'), 3)} |")
     md += plausibility_table(rows)
     return data, "\n".join(md) + "\n"
 

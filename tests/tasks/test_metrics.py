@@ -3,8 +3,9 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
-from freemotion.body.kinematics import KinematicModel
+from freemotion.body.kinematics import KinematicModel, point_geom_distance
 from freemotion.body.pose import Pose
 from freemotion.body.skeleton import SKELETON
 from freemotion.motion.clip import Clip
@@ -35,16 +36,57 @@ def test_pelvis_exactly_on_the_seat_succeeds_with_zero_error():
     p = Pose.standing()
     seat = KM.joint_positions(p)[0]
     m = contact_metrics(_clip([Pose.standing(), p]), "pelvis", seat)
-    assert m["success"] and abs(m["contact_error_m"]) < 1e-9
+    assert m["success"] and abs(m["joint_distance_m"]) < 1e-9
+    assert m["contact_error_m"] == 0.0  # the joint's centre lies inside its body
 
 
 def test_contact_is_measured_at_the_end_and_beyond_20_cm_fails():
     p = Pose.standing()
     target = KM.joint_positions(p)[0] + np.array([0.0, 0.25, 0.0])
     m = contact_metrics(_clip([p, p]), "pelvis", target)
-    assert not m["success"] and np.isclose(m["contact_error_m"], 0.25)
+    assert not m["success"] and np.isclose(m["joint_distance_m"], 0.25)
     near = KM.joint_positions(p)[0] + np.array([0.19, 0.0, 0.0])
     assert contact_metrics(_clip([p]), "pelvis", near)["success"]
+
+
+def test_contact_error_is_the_distance_to_the_body_surface():
+    """A point 5 cm below the lowest point of the standing pelvis' capsule reads 0.05 m of
+    contact error, and the joint's centre distance is that plus the capsule's depth."""
+    p = Pose.standing()
+    KM.set_pose(p)
+    g = next(i for i in range(KM.model.ngeom)
+             if KM.model.geom_bodyid[i] == KM.layout.body_ids[0])
+    centre, mat = KM.data.geom_xpos[g].copy(), KM.data.geom_xmat[g].reshape(3, 3)
+    radius, half = KM.model.geom_size[g][:2]
+    axis = mat[:, 2] * np.sign(mat[2, 2])  # the capsule's axis, pointing up
+    lowest = centre - half * axis - np.array([0.0, 0.0, radius])  # where the skin is lowest
+    target = lowest - np.array([0.0, 0.0, 0.05])
+    m = contact_metrics(_clip([Pose.standing(), p]), "pelvis", target)
+    assert np.isclose(m["contact_error_m"], 0.05, atol=1e-6)
+    pelvis = KM.joint_positions(p)[0]
+    assert np.isclose(m["joint_distance_m"], float(np.linalg.norm(pelvis - target)))
+    assert m["joint_distance_m"] > 0.18  # the centre is deep inside: 5 cm from the skin
+
+
+@pytest.mark.parametrize(("kind", "size", "point", "expected"), [
+    ("SPHERE", (0.1, 0, 0), (0.3, 0, 0), 0.2),
+    ("CAPSULE", (0.1, 0.5, 0), (0.0, 0.0, 0.8), 0.2),  # beyond the cap along z
+    ("CAPSULE", (0.1, 0.5, 0), (0.0, 0.4, 0.3), 0.3),  # beside the cylinder part
+    ("BOX", (0.1, 0.2, 0.3), (0.4, 0.6, 0.0), 0.5),  # 3-4-5 off one edge
+    ("BOX", (0.1, 0.2, 0.3), (0.05, 0.0, 0.0), -0.05),  # inside: to the nearest face
+    ("CYLINDER", (0.2, 0.5, 0), (0.0, 0.5, 0.0), 0.3),
+    ("CYLINDER", (0.2, 0.5, 0), (0.5, 0.0, 0.9), 0.5),  # off the rim: 3-4-5
+])
+def test_point_geom_distance_known_answers(kind, size, point, expected):
+    """The geom turned 90° about +Z and moved: the answer is the same in its own frame."""
+    import mujoco
+
+    turn = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
+    pos = np.array([1.0, -2.0, 0.5])
+    world = pos + turn @ np.asarray(point, dtype=float)
+    d = point_geom_distance(world, int(getattr(mujoco.mjtGeom, f"mjGEOM_{kind}")),
+                            np.asarray(size, dtype=float), pos, turn)
+    assert np.isclose(d, expected, atol=1e-9)
 
 
 def _stones() -> Scene:
