@@ -380,7 +380,8 @@ def clean_contacts(clip: Clip, surface: Surface | None = None,
                 if wf > w[f]:
                     w[f], w_rot[f] = wf, wr
                     goal[f] = point
-                    pivot[f] = pivots[eff.joint][0 if 2 * f < s + e else 1]
+                    if eff.flat:  # a hand has no sole to turn about
+                        pivot[f] = pivots[eff.joint][0 if 2 * f < s + e else 1]
                     if rot is not None:
                         rot_goal[f] = rot
         plans[eff.joint] = (w, w_rot, pivot, goal, rot_goal, w_h, goal_h)

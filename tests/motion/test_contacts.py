@@ -7,6 +7,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from freemotion.body.kinematics import lowest_geom_point
 from freemotion.body.pose import Pose
 from freemotion.body.skeleton import SKELETON
 from freemotion.motion.clip import Clip, shared_kinematics
@@ -85,3 +86,23 @@ def test_a_raised_surface_is_cleared_by_bending_the_legs():
     assert lowest_points(clean).min() >= step - CLEAR_TOL_M
     knees = [SKELETON.index[n] - 1 for n in ("left_knee", "right_knee")]
     assert np.abs(clean.angles[:, knees]).max() > np.abs(stand.angles[:, knees]).max()
+
+
+def test_a_hand_resting_on_a_surface_is_planted_and_kept():
+    """A hand on a table (a surface just under the standing pose's right hand) is a planted
+    contact like a foot's, without a sole to turn about; it stays where it rests."""
+    stand = interpolate_keyframes([Pose.standing(), Pose.standing()], [0.5])
+    km = shared_kinematics()
+    hand = km.joint_positions(stand.pose(0))[SKELETON.index["right_fingers"]]
+    bodies = [km.layout.body_ids[SKELETON.index[j]] for j in ("right_wrist", "right_fingers")]
+    lowest = lowest_geom_point(km.model, km.data,
+                               np.flatnonzero(np.isin(km.model.geom_bodyid, bodies)))
+
+    def surface(xy: np.ndarray) -> np.ndarray:
+        near = np.linalg.norm(xy - hand[:2], axis=1) < 0.15
+        return np.where(near, lowest - 0.002, 0.0)
+
+    assert detect_contacts(stand, surface)["right_wrist"].all()
+    clean, _ = clean_contacts(stand, surface)
+    wrist = clean.joint_positions()[:, SKELETON.index["right_wrist"]]
+    assert np.linalg.norm(wrist - wrist[0], axis=1).max() <= 0.005
