@@ -28,14 +28,28 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
-from freemotion.agents.builtin.catalog import Step, Style
+from freemotion.agents.builtin.catalog import (
+    END_REACH,
+    START_LEAN_DEG,
+    START_REACH,
+    WALK_STEP_S,
+    Step,
+    Style,
+)
 from freemotion.agents.builtin.posture import Posture
+from freemotion.body.skeleton import SKELETON
 
-#: Distance between successive footsteps along the path (m).
-STEP_M = 0.5
+#: Distance between successive footsteps along the path (m): at the catalogue walk's cadence
+#: (:data:`~.catalog.WALK_STEP_S` per keyframe, two keyframes a step) about 1.1 m/s. The first
+#: and last steps are shorter (the walk's :data:`~.catalog.START_REACH` and
+#: :data:`~.catalog.END_REACH`): a body gathers speed and brakes over two steps.
+STEP_M = 0.55
 #: Largest heading change per footstep (degrees) while walking / turning on the spot.
 TURN_WALKING_DEG = 40.0
-TURN_IN_PLACE_DEG = 60.0
+TURN_IN_PLACE_DEG = 45.0
+#: Keyframe interval of a step on the spot (a turn, a closing step) and of the first lift,
+#: which starts from standing (s).
+STEP_IN_PLACE_S = 0.35
 #: Half the lateral gap between the ankles when standing (m).
 FOOT_HALF_GAP = 0.09
 #: Standing: ankle height, pelvis height, ankle behind the pelvis, hip below/beside the pelvis,
@@ -52,10 +66,11 @@ LEG_REACH = 0.97
 SWING_LIFT = 0.14
 #: The foot's centre lies this far ahead of the ankle (m): stones are aimed at with it.
 FOOT_CENTRE_AHEAD = 0.06
-#: Sitting: ankles this far in front of the seat point; the pelvis joint this high above the
-#: seat surface (m).
+#: Sitting: ankles this far in front of the seat point (m); the pelvis joint this high above
+#: the seat surface (m): the hip joints' drop plus the thighs' radius, the body resting on its
+#: thighs (a lower pelvis would sink the thighs into the seat).
 SIT_FEET_AHEAD = 0.42
-SEAT_CLEARANCE = 0.10
+SEAT_CLEARANCE = HIP_DROP + SKELETON.joints[SKELETON.index["left_hip"]].segments[0].radius
 #: Reaching: stand this far from the object, the right shoulder in line with it (m).
 REACH_STAND = 0.36
 SHOULDER_SIDE = 0.17
@@ -185,17 +200,22 @@ class Walker:
         self.planned_heading += yaw
         return yaw
 
-    def step(self, side: str, ankle: np.ndarray, heading: float, text: str = "") -> None:
-        """Move the ``side`` ankle to ``ankle`` (agent point) and turn to ``heading``."""
+    def step(self, side: str, ankle: np.ndarray, heading: float, text: str = "", *,
+             dt: float | None = None, lean_m: float = 0.0) -> None:
+        """Move the ``side`` ankle to ``ankle`` (agent point) and turn to ``heading``: a lift
+        and a landing keyframe ``dt`` s apart each (None: by the stride, for stones);
+        ``lean_m`` moves the pelvis that far ahead (m) at the lift (gait initiation)."""
         other = "left" if side == "right" else "right"
         start, stance = self.feet[side], self.feet[other]
         stride = float(np.hypot(*(ankle - start)[[0, 2]]))
-        dt = round(self.tempo * min(0.6, 0.3 + 0.2 * stride / STEP_M), 3)
+        if dt is None:
+            dt = min(0.6, 0.3 + 0.2 * stride / 0.5)
+        dt = round(self.tempo * dt, 3)
         s, o = side[0], other[0]
         mid_h = self.heading + wrap(heading - self.heading) / 2
         swing = (start + ankle) / 2
         swing[1] = max(start[1], ankle[1], stance[1]) + SWING_LIFT
-        pel = stance * 0.65 + swing * 0.35 + ANKLE_BACK * forward_of(mid_h)
+        pel = stance * 0.65 + swing * 0.35 + (ANKLE_BACK + lean_m) * forward_of(mid_h)
         pel[1] = pelvis_height(pel, [stance], mid_h)
         places = ((f"{other}_ankle", tuple(stance)), (f"{side}_ankle", tuple(swing)))
         lift = Posture({f"hip_{s}": 25, f"knee_{s}": 55, f"hip_{o}": -3, f"knee_{o}": 5,
@@ -229,22 +249,36 @@ class Walker:
         """Walk the pelvis' ground point to ``goal`` (agent x, z) and end facing
         ``final_heading`` with the feet side by side.
 
-        Successive footsteps are :data:`STEP_M` apart along the path (less while turning by
-        more than :data:`TURN_WALKING_DEG`); at the goal the feet step around it by up to
-        :data:`TURN_IN_PLACE_DEG` each until the heading is reached, then close."""
+        Footsteps are :data:`STEP_M` apart along the path (less while turning by more than
+        :data:`TURN_WALKING_DEG`), at the catalogue walk's cadence, shorter over the first
+        two steps (leaning into the first) and the last two; at the goal the feet step
+        around it by up to :data:`TURN_IN_PLACE_DEG` each until the heading is reached, then
+        close."""
         goal = np.array([goal[0], 0.0, goal[2]])
-        for _ in range(40):
+        ending = (1.0, *END_REACH)  # the reach of the last full step and of the braking ones
+        tail: list[float] = []
+        first = True
+        for n in range(40):
             to_goal = goal - self.path
             dist = float(np.hypot(to_goal[0], to_goal[2]))
             if dist < 0.08:
                 break
             turn = wrap(heading_of(to_goal) - self.heading)
             h = self.heading + float(np.clip(turn, -TURN_WALKING_DEG, TURN_WALKING_DEG))
-            advance = min(STEP_M, dist) if abs(turn) <= TURN_WALKING_DEG else min(0.25, dist)
+            if not tail and dist <= STEP_M * sum(ending) and abs(turn) <= TURN_WALKING_DEG:
+                # near the goal: what is left in steps shaped like the walk's end
+                tail = [dist * r / sum(ending) for r in ending]
+            reach = START_REACH[n] if n < len(START_REACH) else 1.0
+            advance = min(tail.pop(0) if tail else STEP_M * reach, dist)
+            if abs(turn) > TURN_WALKING_DEG:
+                advance = min(0.25, advance)
             self.path = self.path + advance * forward_of(h)
             side = self.next_side
+            lean = LEG_M * math.sin(math.radians(START_LEAN_DEG)) if first else 0.0
             self.step(side, self.foot_spot(side, self.path, h), h,
-                      f"The humanoid walks toward the target; the {side} foot steps forward")
+                      f"The humanoid walks toward the target; the {side} foot steps forward",
+                      dt=STEP_IN_PLACE_S if first else WALK_STEP_S, lean_m=lean)
+            first = False
         self.path = goal
         turn = wrap(final_heading - self.heading)
         if abs(turn) >= 5:
@@ -256,13 +290,15 @@ class Walker:
             h = self.heading + float(np.clip(turn, -TURN_IN_PLACE_DEG, TURN_IN_PLACE_DEG))
             side = self.next_side
             self.step(side, self.foot_spot(side, goal, h), h,
-                      f"The humanoid turns on the spot; the {side} foot steps around")
+                      f"The humanoid turns on the spot; the {side} foot steps around",
+                      dt=STEP_IN_PLACE_S)
         for _ in range(2):
             side = self.next_side
             spot = self.foot_spot(side, goal, final_heading)
             if np.linalg.norm(spot - self.feet[side]) > 0.03:
                 self.step(side, spot, final_heading,
-                          f"The {side} foot closes beside the other; the humanoid stands")
+                          f"The {side} foot closes beside the other; the humanoid stands",
+                          dt=STEP_IN_PLACE_S)
             else:
                 self.next_side = "left" if side == "right" else "right"
 
