@@ -43,7 +43,7 @@ BUILTIN_TRIALS = 6  # 18 trials at ~2.6 min each (sampling tracker, 64/128 sampl
 #: Free space between the object's footprint and the start (m), drawn uniformly.
 START_GAP_M = (0.6, 2.0)
 #: Keyframes allowed per trial (walking there takes many).
-MAX_KEYFRAMES = 48
+MAX_KEYFRAMES = 64  # a walk around a sofa to its front takes up to 53
 
 
 @dataclass(frozen=True)
@@ -130,10 +130,15 @@ def task_text(task: str, group: list[ObjectSpec], target: np.ndarray) -> str:
         if obj.kind == "stool":
             front = -np.array([*obj.xy, 0.0])
             front /= np.linalg.norm(front)
+            edge = d["radius"]
         else:
             front = _world_dir(obj.yaw, (1.0, 0.0))
+            # the seat's front face lies half its depth ahead of the object's centre
+            edge = d["depth"] / 2 - float((target[:2] - np.array(obj.xy)) @ front[:2])
+        wide = 2 * d["radius"] if obj.kind == "stool" else d["width"]
         return (head + f"The point is the centre of the top of the {noun}'s seat, "
-                f"{d['seat_height']:.2f} m high. Approach from the direction "
+                f"{d['seat_height']:.2f} m high; the seat is {wide:.2f} m wide and its front "
+                f"edge is {edge:.2f} m in front of the point. Approach from the direction "
                 f"{_fmt(mj_to_agent(front))} (the seat's front) and sit facing that direction.")
     if task == "lie":
         feet = _world_dir(obj.yaw, (1.0, 0.0))

@@ -14,7 +14,7 @@ from freemotion.motion.clip import Clip
 from freemotion.physics.scene import Scene
 from freemotion.tasks.cases import TaskError, select
 from freemotion.tasks.hsi import HSI_TASKS, PAPER_TRIALS, POOL_SIZE, hsi_cases, object_pool
-from freemotion.tasks.metrics import SUCCESS_DISTANCE_M, stepping_metrics
+from freemotion.tasks.metrics import SUCCESS_DISTANCE_M, contact_metrics, stepping_metrics
 from freemotion.tasks.stepping import SETTINGS, distances, stepping_case
 from freemotion.tasks.suite import task_cases
 from freemotion.tasks.synthesis import style_cases, synthesis_cases
@@ -81,11 +81,12 @@ def _plan_clip(case) -> tuple[Clip, list[Pose]]:
 
 @pytest.mark.parametrize("task", list(HSI_TASKS))
 def test_builtin_plans_the_contact_from_the_task_text(task):
+    """The planned end pose touches the target with the joint's body (within 5 cm of its
+    skin) and has the joint's centre within the paper's 20 cm."""
     for case in hsi_cases(task, 3):
-        _, poses = _plan_clip(case)
-        joint = SKELETON.index[HSI_TASKS[task].joint]
-        end = PLANNER.builder.km.joint_positions(poses[-1])[joint]
-        assert np.linalg.norm(end - np.array(case.meta["target"])) < SUCCESS_DISTANCE_M * 0.75
+        clip, poses = _plan_clip(case)
+        m = contact_metrics(clip, HSI_TASKS[task].joint, case.meta["target"])
+        assert m["contact_error_m"] <= 0.05 and m["joint_distance_m"] < SUCCESS_DISTANCE_M, m
         assert len(poses) <= case.max_keyframes
 
 
@@ -116,3 +117,45 @@ def test_default_sizes_depend_on_the_model():
     paper = task_cases("stepping-stones", builtin=False)
     assert {c.meta["run"] for c in paper} == set(range(5))
     assert min(c.meta["d"] for c in paper) == 0.4 and max(c.meta["d"] for c in paper) == 1.5
+
+
+def _inside_ground_parts(points: np.ndarray, scene: Scene) -> np.ndarray:
+    """(n,) whether each world point lies in the footprint of a scene part that stands on the
+    ground (bed frames, chair and table legs; a table top is above the feet)."""
+    inside = np.zeros(len(points), dtype=bool)
+    for p in scene.geometry.primitives:
+        if p.kind != "box" or p.pos[2] - p.size[2] > 0.1:
+            continue
+        d = points[:, :2] - np.array(p.pos[:2])
+        c, s = np.cos(p.yaw), np.sin(p.yaw)
+        u, v = d[:, 0] * c + d[:, 1] * s, -d[:, 0] * s + d[:, 1] * c
+        inside |= (np.abs(u) <= p.size[0]) & (np.abs(v) <= p.size[1])
+    return inside
+
+
+@pytest.mark.parametrize("task", list(HSI_TASKS))
+def test_builtin_walks_around_the_object_not_through_it(task):
+    """No foot on the floor steps into the footprint of what stands on the floor (the straight
+    way from the start crossed beds and chairs, and the tracked body tripped on them)."""
+    feet = [SKELETON.index[j] for j in ("left_ankle", "left_toes", "right_ankle", "right_toes")]
+    for case in hsi_cases(task, 8):
+        clip, _ = _plan_clip(case)
+        scene = Scene.from_dict(case.scene)
+        joints = clip.joint_positions()[:, feet].reshape(-1, 3)
+        on_floor = joints[joints[:, 2] < 0.15]
+        assert not _inside_ground_parts(on_floor, scene).any(), case.name
+
+
+@pytest.mark.parametrize("start", [(0.0, 0.0, 0.0), (2.5, 0.0, 3.0), (-1.0, 0.0, 6.0)])
+def test_the_way_to_an_object_goes_around_it(start):
+    """A 2 m × 1 m object at z = 3 to be approached from its far side (+Z): every leg but the
+    last two (in to the stand point) keeps the margin; the way ends at the stand point."""
+    from freemotion.agents.builtin.taskplan import OBJECT_MARGIN, Footprint, route
+
+    box = Footprint(np.array([0.0, 0.0, 3.0]), np.array([0.0, 0.0, 1.0]), (0.5, 1.0))
+    stand = np.array([0.0, 0.0, 3.8])
+    way = [np.array(start), *route(np.array(start), stand, np.array([0.0, 0.0, 1.0]), box)]
+    assert np.allclose(way[-1], stand)
+    for a, b in zip(way[:-2], way[1:-1], strict=True):
+        assert not box.crosses(a, b, OBJECT_MARGIN * 0.8), (a, b)
+    assert not box.crosses(way[-2], way[-1], 0.0)  # the last stretch stays off the object

@@ -70,13 +70,28 @@ FOOT_CENTRE_AHEAD = 0.06
 #: the seat surface (m): the hip joints' drop plus the thighs' radius, the body resting on its
 #: thighs (a lower pelvis would sink the thighs into the seat).
 SIT_FEET_AHEAD = 0.42
+#: … and the pelvis at most this far behind the seat's front edge (m: the thighs rest on the
+#: seat over about their first half), so a deep sofa is sat on toward its front.
+THIGH_ON_SEAT = 0.3
+#: A seat's back is taken to stand this far (m) behind the seat as deep as its front edge is
+#: ahead of the seat point.
+SEAT_BACK = 0.1
 SEAT_CLEARANCE = HIP_DROP + SKELETON.joints[SKELETON.index["left_hip"]].segments[0].radius
 #: Reaching: stand this far from the object, the right shoulder in line with it (m).
 REACH_STAND = 0.36
 SHOULDER_SIDE = 0.17
-#: Lying: head to pelvis along the body (m); sit this far in from the bed's side edge.
+#: Lying: head to pelvis along the body (m); sit this far in from the bed's side edge; the
+#: pillow is taken to lie this far in from the bed's head end (m).
 HEAD_TO_PELVIS = 0.58
 EDGE_IN = 0.18
+PILLOW_IN = 0.2
+#: The way to an object (:func:`route`) keeps this much free space (m) around its
+#: :class:`Footprint` until the last stretch in to the stand point; an object whose size the
+#: text does not give is taken as a square of half side :data:`OBJECT_RADIUS` (m).
+OBJECT_MARGIN = 0.35
+OBJECT_RADIUS = 0.5
+#: A waypoint counts as passed within this distance (m); the walk then heads for the next.
+WAYPOINT_M = 0.3
 
 _VEC = r"\[([^\]]+)\]"
 _CONTACT = re.compile(r"\b(pelvis|head|right_fingers|left_fingers)\b must (?:touch|reach|be at|"
@@ -84,6 +99,9 @@ _CONTACT = re.compile(r"\b(pelvis|head|right_fingers|left_fingers)\b must (?:tou
 _APPROACH = re.compile(r"approach from the direction " + _VEC, re.IGNORECASE)
 _FEET = re.compile(r"feet toward the direction " + _VEC, re.IGNORECASE)
 _WIDE = re.compile(r"(\d+(?:\.\d+)?) m wide", re.IGNORECASE)
+_LONG = re.compile(r"(\d+(?:\.\d+)?) m long", re.IGNORECASE)
+_TABLE_IN = re.compile(r"(\d+(?:\.\d+)?) m in from the table's edge", re.IGNORECASE)
+_EDGE = re.compile(r"front\s+edge is (\d+(?:\.\d+)?) m in front", re.IGNORECASE)
 _MATTRESS = re.compile(r"mattress top (?:is )?at y = (-?\d+(?:\.\d+)?)", re.IGNORECASE)
 _STONE = re.compile(r"\bstone (\d+) (?:at|is at|:)\s*" + _VEC, re.IGNORECASE)
 
@@ -99,6 +117,9 @@ class TaskHint:
     approach: Vec | None = None
     feet_toward: Vec | None = None
     width: float | None = None
+    length: float | None = None
+    front_edge: float | None = None  # the seat's front edge ahead of the seat point (m)
+    table_in: float | None = None  # the reach target's distance in from the table's edge (m)
     mattress_y: float | None = None
     stones: tuple[Vec, ...] = ()
 
@@ -120,7 +141,8 @@ def parse_hint(text: str | None) -> TaskHint:
         return TaskHint()
     contact = _CONTACT.search(text)
     approach, feet = _APPROACH.search(text), _FEET.search(text)
-    wide, mattress = _WIDE.search(text), _MATTRESS.search(text)
+    wide, long, mattress = _WIDE.search(text), _LONG.search(text), _MATTRESS.search(text)
+    edge, table_in = _EDGE.search(text), _TABLE_IN.search(text)
     stones = sorted((int(m.group(1)), _vec(m.group(2))) for m in _STONE.finditer(text))
     return TaskHint(
         joint=contact.group(1).lower() if contact else None,
@@ -128,6 +150,9 @@ def parse_hint(text: str | None) -> TaskHint:
         approach=_vec(approach.group(1)) if approach else None,
         feet_toward=_vec(feet.group(1)) if feet else None,
         width=float(wide.group(1)) if wide else None,
+        length=float(long.group(1)) if long else None,
+        front_edge=float(edge.group(1)) if edge else None,
+        table_in=float(table_in.group(1)) if table_in else None,
         mattress_y=float(mattress.group(1)) if mattress else None,
         stones=tuple(v for _, v in stones))
 
@@ -174,6 +199,91 @@ def pelvis_height(pelvis_xz: np.ndarray, ankles: list[np.ndarray], heading: floa
         v = math.sqrt(max(reach * reach - r * r, 0.25 * reach * reach))
         best = min(best, a[1] + v + HIP_DROP)
     return best
+
+
+@dataclass(frozen=True)
+class Footprint:
+    """What an object covers on the ground, as the planner reads it from the task text: a
+    rectangle (agent frame, metres) about ``centre`` with half sizes ``half`` along ``axis``
+    (a unit horizontal direction) and across it."""
+
+    centre: np.ndarray
+    axis: np.ndarray
+    half: tuple[float, float]
+
+    def _local(self, p: np.ndarray) -> np.ndarray:
+        d = p - self.centre
+        across = np.array([self.axis[2], 0.0, -self.axis[0]])
+        return np.array([float(d @ self.axis), float(d @ across)])
+
+    def inside(self, p: np.ndarray, margin: float) -> bool:
+        u, v = np.abs(self._local(p))
+        return bool(u < self.half[0] + margin and v < self.half[1] + margin)
+
+    def crosses(self, a: np.ndarray, b: np.ndarray, margin: float) -> bool:
+        """Whether the segment a-b enters the rectangle grown by ``margin`` (slab test)."""
+        p, q = self._local(a), self._local(b)
+        lo, hi = 0.0, 1.0
+        for k in range(2):
+            h = self.half[k] + margin
+            d = q[k] - p[k]
+            if abs(d) < 1e-12:
+                if abs(p[k]) >= h:
+                    return False
+                continue
+            t0, t1 = sorted(((-h - p[k]) / d, (h - p[k]) / d))
+            lo, hi = max(lo, t0), min(hi, t1)
+            if lo >= hi:
+                return False
+        return True
+
+    def corners(self, margin: float) -> list[np.ndarray]:
+        """The rectangle's corners grown by ``margin`` and pushed out diagonally by as much
+        again (a walk cuts the corner it turns at), counter-clockwise seen from above."""
+        across = np.array([self.axis[2], 0.0, -self.axis[0]])
+        out = []
+        for su, sv in ((1, 1), (-1, 1), (-1, -1), (1, -1)):
+            u, v = su * (self.half[0] + margin), sv * (self.half[1] + margin)
+            push = margin * np.array([su, sv]) / math.sqrt(2.0)
+            out.append(self.centre + (u + push[0]) * self.axis + (v + push[1]) * across)
+        return out
+
+
+def route(start: np.ndarray, stand: np.ndarray, approach: np.ndarray,
+          footprint: Footprint) -> list[np.ndarray]:
+    """Waypoints (agent x, 0, z), the last being ``stand``, of a way from ``start`` that
+    keeps :data:`OBJECT_MARGIN` clear of ``footprint`` until it comes in to ``stand`` along
+    ``approach`` (unit, from the object toward where one comes from): straight to the entry
+    point (``stand`` moved out along ``approach`` past the margin) when that is clear, else
+    around the object's corners by the shorter way."""
+    start, stand, approach = (np.array([v[0], 0.0, v[2]], dtype=float)
+                              for v in (start, stand, approach))
+    approach = _flat(approach)
+    entry = stand.copy()
+    for _ in range(100):
+        if not footprint.inside(entry, OBJECT_MARGIN):
+            break
+        entry = entry + 0.05 * approach
+    tail = [entry, stand] if float(np.linalg.norm(entry - stand)) > 0.1 else [stand]
+    if footprint.inside(start, OBJECT_MARGIN) or not footprint.crosses(start, entry,
+                                                                     OBJECT_MARGIN * 0.9):
+        return tail
+    corners = footprint.corners(OBJECT_MARGIN)
+    best: list[np.ndarray] | None = None
+    best_len = math.inf
+    for first in range(4):
+        for turn in (1, -1):
+            for count in range(1, 5):
+                via = [corners[(first + turn * k) % 4] for k in range(count)]
+                way = [start, *via, entry]
+                if any(footprint.crosses(way[k], way[k + 1], OBJECT_MARGIN * 0.9)
+                       for k in range(len(way) - 1)):
+                    continue
+                length = sum(float(np.linalg.norm(way[k + 1] - way[k]))
+                             for k in range(len(way) - 1))
+                if length < best_len:
+                    best, best_len = via, length
+    return [*(best or []), *tail]
 
 
 class Walker:
@@ -245,9 +355,19 @@ class Walker:
         p[1] = ground + ANKLE_Y
         return p
 
-    def walk_to(self, goal: np.ndarray, final_heading: float) -> None:
-        """Walk the pelvis' ground point to ``goal`` (agent x, z) and end facing
-        ``final_heading`` with the feet side by side.
+    def _walking_step(self, heading: float, advance: float, first: bool) -> None:
+        """One footstep ``advance`` m along ``heading`` (the first leans into the walk)."""
+        self.path = self.path + advance * forward_of(heading)
+        side = self.next_side
+        lean = LEG_M * math.sin(math.radians(START_LEAN_DEG)) if first else 0.0
+        self.step(side, self.foot_spot(side, self.path, heading), heading,
+                  f"The humanoid walks toward the target; the {side} foot steps forward",
+                  dt=STEP_IN_PLACE_S if first else WALK_STEP_S, lean_m=lean)
+
+    def walk_to(self, goal: np.ndarray, final_heading: float,
+                via: tuple[np.ndarray, ...] | list[np.ndarray] = ()) -> None:
+        """Walk the pelvis' ground point through the waypoints ``via`` (without stopping)
+        to ``goal`` (agent x, z) and end facing ``final_heading`` with the feet side by side.
 
         Footsteps are :data:`STEP_M` apart along the path (less while turning by more than
         :data:`TURN_WALKING_DEG`), at the catalogue walk's cadence, shorter over the first
@@ -255,29 +375,40 @@ class Walker:
         around it by up to :data:`TURN_IN_PLACE_DEG` each until the heading is reached, then
         close."""
         goal = np.array([goal[0], 0.0, goal[2]])
+        targets = [np.array([v[0], 0.0, v[2]], dtype=float) for v in via]
         ending = (1.0, *END_REACH)  # the reach of the last full step and of the braking ones
         tail: list[float] = []
         first = True
-        for n in range(40):
+        for n in range(60):
+            while targets and float(np.hypot(*(targets[0] - self.path)[[0, 2]])) < WAYPOINT_M:
+                targets.pop(0)  # a waypoint is passed, not stood on
+            if targets:
+                to_way = targets[0] - self.path
+                turn = wrap(heading_of(to_way) - self.heading)
+                h = wrap(self.heading + float(np.clip(turn, -TURN_WALKING_DEG,
+                                                      TURN_WALKING_DEG)))
+                reach = START_REACH[n] if n < len(START_REACH) else 1.0
+                advance = min(STEP_M * reach, float(np.hypot(*to_way[[0, 2]])))
+                if abs(turn) > TURN_WALKING_DEG:  # turn toward it on the spot, not around it
+                    advance = 0.0
+                self._walking_step(h, advance, first)
+                first = False
+                continue
             to_goal = goal - self.path
             dist = float(np.hypot(to_goal[0], to_goal[2]))
             if dist < 0.08:
                 break
             turn = wrap(heading_of(to_goal) - self.heading)
-            h = self.heading + float(np.clip(turn, -TURN_WALKING_DEG, TURN_WALKING_DEG))
+            h = wrap(self.heading + float(np.clip(turn, -TURN_WALKING_DEG, TURN_WALKING_DEG)))
             if not tail and dist <= STEP_M * sum(ending) and abs(turn) <= TURN_WALKING_DEG:
                 # near the goal: what is left in steps shaped like the walk's end
                 tail = [dist * r / sum(ending) for r in ending]
             reach = START_REACH[n] if n < len(START_REACH) else 1.0
             advance = min(tail.pop(0) if tail else STEP_M * reach, dist)
             if abs(turn) > TURN_WALKING_DEG:
-                advance = min(0.25, advance)
-            self.path = self.path + advance * forward_of(h)
-            side = self.next_side
-            lean = LEG_M * math.sin(math.radians(START_LEAN_DEG)) if first else 0.0
-            self.step(side, self.foot_spot(side, self.path, h), h,
-                      f"The humanoid walks toward the target; the {side} foot steps forward",
-                      dt=STEP_IN_PLACE_S if first else WALK_STEP_S, lean_m=lean)
+                # near the goal a turning walk would circle it: turn toward it on the spot
+                advance = 0.0 if dist < 2 * STEP_M else min(0.25, advance)
+            self._walking_step(h, advance, first)
             first = False
         self.path = goal
         turn = wrap(final_heading - self.heading)
@@ -304,11 +435,19 @@ class Walker:
 
 
 def _sit(hint: TaskHint, w: Walker) -> None:
-    seat = np.array(hint.point)
-    front = _flat(hint.approach if hint.approach is not None else w.centre() - seat)
+    front = _flat(hint.approach if hint.approach is not None
+                  else w.centre() - np.array(hint.point))
+    edge = hint.front_edge if hint.front_edge is not None else 0.0
+    seat = np.array(hint.point) + max(0.0, edge - THIGH_ON_SEAT) * front
     h = heading_of(front)
     stand = seat + SIT_FEET_AHEAD * front
-    w.walk_to(stand, h)
+    # the seat from its front edge back to about as far behind the point (its back)
+    reach_back = edge if hint.front_edge is not None else OBJECT_RADIUS
+    half_w = hint.width / 2 if hint.width is not None else OBJECT_RADIUS
+    seat_print = Footprint(np.array(hint.point) + (edge - reach_back - SEAT_BACK) / 2 * front,
+                       front, ((edge + reach_back + SEAT_BACK) / 2, half_w))
+    way = route(w.path, stand, front, seat_print)
+    w.walk_to(stand, h, via=way[:-1])
     feet = (("left_ankle", tuple(w.feet["left"])), ("right_ankle", tuple(w.feet["right"])))
     target = seat + np.array([0.0, SEAT_CLEARANCE, 0.0])
     now = w.centre() + np.array([0.0, PELVIS_Y, 0.0])
@@ -332,7 +471,11 @@ def _reach(hint: TaskHint, w: Walker) -> None:
     away = _flat(hint.approach if hint.approach is not None else w.centre() - point)
     h = heading_of(-away)
     stand = point + REACH_STAND * away + SHOULDER_SIDE * left_of(h)
-    w.walk_to(stand, h)
+    # the table from its edge nearest the object back by a square's side
+    edge = hint.table_in if hint.table_in is not None else OBJECT_RADIUS
+    table = Footprint(point + (edge - OBJECT_RADIUS) * away, away, (OBJECT_RADIUS,) * 2)
+    way = route(w.path, stand, away, table)
+    w.walk_to(stand, h, via=way[:-1])
     lean = float(np.clip((1.2 - point[1]) * 60.0, 0.0, 35.0))
     shoulder = w.centre() + np.array([0.0, 1.39, 0.0]) - SHOULDER_SIDE * left_of(h)
     halfway = (shoulder + point) / 2 + np.array([0.0, 0.05, 0.0]) - 0.1 * forward_of(h)
@@ -359,7 +502,11 @@ def _lie(hint: TaskHint, w: Walker) -> None:
     top = hint.mattress_y if hint.mattress_y is not None else head[1] - 0.1
     edge = head + HEAD_TO_PELVIS * toward + (half_w - EDGE_IN) * side
     h = heading_of(side)
-    w.walk_to(edge + SIT_FEET_AHEAD * side, h)
+    length = hint.length or 2.0
+    centre = head + (length / 2 - PILLOW_IN) * toward
+    stand = edge + SIT_FEET_AHEAD * side
+    way = route(w.path, stand, side, Footprint(centre, toward, (length / 2, half_w)))
+    w.walk_to(stand, h, via=way[:-1])
     feet = (("left_ankle", tuple(w.feet["left"])), ("right_ankle", tuple(w.feet["right"])))
     seat = np.array([edge[0], top + SEAT_CLEARANCE, edge[2]])
     w.steps.append(Step(Posture({"hip_l": 80, "hip_r": 80, "knee_l": 90, "knee_r": 90,
