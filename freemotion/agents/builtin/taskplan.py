@@ -16,7 +16,9 @@ the task runner — and turns it into keyframes with absolute placements
 Coordinates are the agent frame the designer sees (+Y up, +Z the initial forward, +X the
 initial left; metres). Walking keyframes come in pairs: the swing foot lifted half-way, then
 landed; the pelvis sits as high over the feet as the legs reach (:func:`pelvis_height`).
-This is a procedural baseline: it ignores obstacles between the start and the object.
+The way to the object goes around it: the text's sizes give its :class:`Footprint` and
+:func:`route` leads the walk by its corners when the straight way would cross it. This is a
+procedural baseline: it sees no object but the target one.
 """
 
 from __future__ import annotations
@@ -311,15 +313,12 @@ class Walker:
         return yaw
 
     def step(self, side: str, ankle: np.ndarray, heading: float, text: str = "", *,
-             dt: float | None = None, lean_m: float = 0.0) -> None:
+             dt: float, lean_m: float = 0.0) -> None:
         """Move the ``side`` ankle to ``ankle`` (agent point) and turn to ``heading``: a lift
-        and a landing keyframe ``dt`` s apart each (None: by the stride, for stones);
-        ``lean_m`` moves the pelvis that far ahead (m) at the lift (gait initiation)."""
+        and a landing keyframe ``dt`` s apart each (times the tempo); ``lean_m`` moves the
+        pelvis that far ahead (m) at the lift (gait initiation)."""
         other = "left" if side == "right" else "right"
         start, stance = self.feet[side], self.feet[other]
-        stride = float(np.hypot(*(ankle - start)[[0, 2]]))
-        if dt is None:
-            dt = min(0.6, 0.3 + 0.2 * stride / 0.5)
         dt = round(self.tempo * dt, 3)
         s, o = side[0], other[0]
         mid_h = self.heading + wrap(heading - self.heading) / 2
@@ -544,13 +543,20 @@ def _stones(hint: TaskHint, w: Walker) -> None:
         sign = 1.0 if side == "left" else -1.0
         ankle = c - FOOT_CENTRE_AHEAD * forward_of(h) + sign * 0.05 * left_of(h)
         ankle[1] = c[1] + ANKLE_Y
-        w.step(side, ankle, h, f"The {side} foot steps onto stone {i + 1}")
+        # the walk's cadence, slower for the steps longer than a walking one; the first
+        # leans into the walk as the approach walk's does
+        gap = float(np.hypot(*(c - prev)[[0, 2]]))
+        dt = WALK_STEP_S * math.sqrt(max(1.0, gap / STEP_M))
+        lean = LEG_M * math.sin(math.radians(START_LEAN_DEG)) if i == 0 else 0.0
+        w.step(side, ankle, h, f"The {side} foot steps onto stone {i + 1}",
+               dt=max(dt, STEP_IN_PLACE_S) if i == 0 else dt, lean_m=lean)
         if i == last:
             other = w.next_side
             s2 = 1.0 if other == "left" else -1.0
             spot = c - FOOT_CENTRE_AHEAD * forward_of(h) + s2 * 0.13 * left_of(h)
             spot[1] = c[1] + ANKLE_Y
-            w.step(other, spot, h, f"The {other} foot joins on the last stone")
+            w.step(other, spot, h, f"The {other} foot joins on the last stone",
+                   dt=STEP_IN_PLACE_S)
         prev = c
 
 
