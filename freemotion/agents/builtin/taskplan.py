@@ -75,10 +75,16 @@ SIT_FEET_AHEAD = 0.42
 #: … and the pelvis at most this far behind the seat's front edge (m: the thighs rest on the
 #: seat over about their first half), so a deep sofa is sat on toward its front.
 THIGH_ON_SEAT = 0.3
+#: … and the ankles at least this far in front of the seat's front edge (m), the shins clear
+#: of a seat that goes down to the floor (a sofa's base).
+SIT_FEET_BEYOND_EDGE = 0.22
 #: A seat's back is taken to stand this far (m) behind the seat as deep as its front edge is
 #: ahead of the seat point.
 SEAT_BACK = 0.1
-SEAT_CLEARANCE = HIP_DROP + SKELETON.joints[SKELETON.index["left_hip"]].segments[0].radius
+THIGH_RADIUS = SKELETON.joints[SKELETON.index["left_hip"]].segments[0].radius
+SEAT_CLEARANCE = HIP_DROP + THIGH_RADIUS
+#: Thigh (hip to knee) and shin (knee to ankle) lengths (m; the rest pose of freemotion.body).
+THIGH_M, SHANK_M = 0.363, 0.415
 #: Reaching: stand this far from the object, the right shoulder in line with it (m).
 REACH_STAND = 0.36
 SHOULDER_SIDE = 0.17
@@ -433,13 +439,28 @@ class Walker:
                 self.next_side = "left" if side == "right" else "right"
 
 
+def _seated_ankle(ankle: np.ndarray, seat: np.ndarray, front: np.ndarray) -> np.ndarray:
+    """Where a planted ``ankle`` goes once the body sits with level thighs on ``seat`` (its
+    top point, facing ``front``): on the floor where the shin reaches it, else hanging as low
+    as the shin reaches. A seat higher than the lower leg is long (the hips 0.065 m above it,
+    shins 0.415 m, ankles 0.081 m high: above 0.43 m) leaves the feet off the floor, or the
+    thighs would slope down into the seat's front edge."""
+    hip_y = seat[1] + THIGH_RADIUS
+    ahead = float((ankle - seat) @ front) - THIGH_M  # the shin's horizontal reach, from the knee
+    drop = math.sqrt(max(SHANK_M ** 2 - max(ahead, 0.0) ** 2, 0.0))
+    out = ankle.copy()
+    out[1] = max(ankle[1], hip_y - drop)
+    return out
+
+
 def _sit(hint: TaskHint, w: Walker) -> None:
     front = _flat(hint.approach if hint.approach is not None
                   else w.centre() - np.array(hint.point))
     edge = hint.front_edge if hint.front_edge is not None else 0.0
     seat = np.array(hint.point) + max(0.0, edge - THIGH_ON_SEAT) * front
     h = heading_of(front)
-    stand = seat + SIT_FEET_AHEAD * front
+    stand = np.array(hint.point) + max(SIT_FEET_AHEAD + (seat - np.array(hint.point)) @ front,
+                                       edge + SIT_FEET_BEYOND_EDGE) * front
     # the seat from its front edge back to about as far behind the point (its back)
     reach_back = edge if hint.front_edge is not None else OBJECT_RADIUS
     half_w = hint.width / 2 if hint.width is not None else OBJECT_RADIUS
@@ -458,6 +479,7 @@ def _sit(hint: TaskHint, w: Walker) -> None:
                         "pelvis back toward the seat"))
     sit: dict[str, float] = {"hip_l": 85, "hip_r": 85, "knee_l": 90, "knee_r": 90,
                              "sh_l": 15, "sh_r": 15, "elb_l": 30, "elb_r": 30}
+    feet = tuple((name, tuple(_seated_ankle(np.array(p), seat, front))) for name, p in feet)
     w.steps.append(Step(Posture({**sit, "spine": 12}, anchor=None,
                                 place=(("pelvis", tuple(target)),) + feet), 0.9,
                         "The humanoid sits down with the pelvis on the seat, hands on the thighs"))
