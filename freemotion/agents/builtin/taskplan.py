@@ -565,13 +565,13 @@ def _stones(hint: TaskHint, w: Walker) -> None:
         sign = 1.0 if side == "left" else -1.0
         ankle = c - FOOT_CENTRE_AHEAD * forward_of(h) + sign * 0.05 * left_of(h)
         ankle[1] = c[1] + ANKLE_Y
-        # the walk's cadence, slower for the steps longer than a walking one; the first
-        # leans into the walk as the approach walk's does
+        # the walk's cadence, slower for the steps longer than a walking one (the first one
+        # starts from standing, without the approach walk's lean: the step onto a stone
+        # already carries the pelvis forward)
         gap = float(np.hypot(*(c - prev)[[0, 2]]))
         dt = WALK_STEP_S * math.sqrt(max(1.0, gap / STEP_M))
-        lean = LEG_M * math.sin(math.radians(START_LEAN_DEG)) if i == 0 else 0.0
         w.step(side, ankle, h, f"The {side} foot steps onto stone {i + 1}",
-               dt=max(dt, STEP_IN_PLACE_S) if i == 0 else dt, lean_m=lean)
+               dt=max(dt, STEP_IN_PLACE_S) if i == 0 else dt)
         if i == last:
             other = w.next_side
             s2 = 1.0 if other == "left" else -1.0
