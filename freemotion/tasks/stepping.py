@@ -126,14 +126,25 @@ def stepping_case(setting: Setting, d: float, run: int) -> Case:
 
 
 def summarize_setting(rows: list[dict]) -> dict:
-    """``d_all`` (largest d with every run a success), ``d_any`` (largest with at least one),
-    and per d the number of successes, from the setting's case rows."""
+    """``max_d_all`` (largest d with every run a success), ``max_d_any`` (largest with at least
+    one), the same of the kinematic clips under ``kinematic``, and per d the number of runs and
+    successes (tracked and kinematic), from the setting's case rows. The sweep stops at the
+    first d where every run fails on the evaluated clip, so the kinematic maxima are within it.
+    """
     by_d: dict[float, list[bool]] = {}
+    kin_d: dict[float, list[bool]] = {}
     for r in rows:
-        ok = r.get("status") == "done" and bool(r.get("evaluation", {}).get("success"))
-        by_d.setdefault(float(r["meta"]["d"]), []).append(ok)
-    d_all = max((d for d, v in by_d.items() if v and all(v)), default=None)
-    d_any = max((d for d, v in by_d.items() if any(v)), default=None)
-    return {"d_all": d_all, "d_any": d_any,
-            "per_d": {f"{d:.2f}": {"runs": len(v), "successes": int(sum(v))}
+        done = r.get("status") == "done"
+        ev = r.get("evaluation", {})
+        d = float(r["meta"]["d"])
+        by_d.setdefault(d, []).append(done and bool(ev.get("success")))
+        kin_d.setdefault(d, []).append(done and bool(ev.get("kinematic", {}).get("success")))
+
+    def maxima(per: dict[float, list[bool]]) -> dict[str, float | None]:
+        return {"max_d_all": max((d for d, v in per.items() if v and all(v)), default=None),
+                "max_d_any": max((d for d, v in per.items() if any(v)), default=None)}
+
+    return {**maxima(by_d), "kinematic": maxima(kin_d),
+            "per_d": {f"{d:.2f}": {"runs": len(v), "successes": int(sum(v)),
+                                   "kinematic_successes": int(sum(kin_d[d]))}
                       for d, v in sorted(by_d.items())}}

@@ -78,6 +78,10 @@ def evaluate_stepping(case: Case, folder: Path, report: RunReport) -> dict:
     scene = Scene.from_dict(case.scene)
     clip, which = evaluated_clip(folder, report)
     m = stepping_metrics(clip, scene)
+    if which == "tracked" and not (report.tracking is not None and report.tracking.success):
+        # as for HSI: the run's motion is then the kinematic clip, not a simulated one
+        m["success"] = False
+        m["tracking_failed"] = True
     kin = stepping_metrics(_kinematic(folder), scene)
     return {"clip": which, **m, "kinematic": {k: kin[k] for k in ("stones_reached", "success")}}
 

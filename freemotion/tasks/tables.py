@@ -224,8 +224,8 @@ def hsi_table(rows: list[dict], info: dict) -> tuple[dict, str]:
     md += ["", f"Overall: success rate {_f(rate)} %, "
            f"contact error {_f(o['contact_error_m'], 3)} m over {o['trials']} trials.", "",
            "## Trials", "", "| trial | object | start (m) | status | contact error (m) | joint (m) "
-           "| success | kinematic error (m) | kinematic joint (m) |",
-           "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+           "| success | kinematic error (m) | kinematic joint (m) | wall (s) |",
+           "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
     for r in rows:
         e = r.get("evaluation", {})
         m = r.get("meta", {})
@@ -233,7 +233,8 @@ def hsi_table(rows: list[dict], info: dict) -> tuple[dict, str]:
                   f"{_status(r)} | {_f(e.get('contact_error_m'), 3)} | "
                   f"{_f(e.get('joint_distance_m'), 3)} | {_f(e.get('success'))} | "
                   f"{_f(e.get('kinematic', {}).get('contact_error_m'), 3)} | "
-                  f"{_f(e.get('kinematic', {}).get('joint_distance_m'), 3)} |")
+                  f"{_f(e.get('kinematic', {}).get('joint_distance_m'), 3)} | "
+                  f"{_f(r.get('wall_s'))} |")
     md += plausibility_table(rows)
     return data, "\n".join(md) + "\n"
 
@@ -254,32 +255,38 @@ def stepping_table(rows: list[dict], info: dict) -> tuple[dict, str]:
         return ", ".join("—" if v is None else f"{v:.2f}" for v in p)
 
     md = _header("Stepping stones", info, rows)
+    clip = "kinematic" if info.get("tracker") == "none" else "tracked"
     md += ["Per setting: the largest d (m) that succeeded in all runs, and in at least one "
-           "(success: every stone reached by a foot and no fall; on the "
-           + ("kinematic" if info.get("tracker") == "none" else "tracked") + " clip).", "",
-           "| Task parameter | ALLSTEPS (paper) | FreeMotion (paper) | Ours |",
-           "| --- | --- | --- | --- |"]
+           f"(success: every stone reached by a foot and no fall), on the {clip} clip and on "
+           "the kinematic one (within the d swept, which stops where every run fails on the "
+           f"{clip} clip).", "",
+           f"| Task parameter | ALLSTEPS (paper) | FreeMotion (paper) | Ours ({clip}) "
+           "| Ours (kinematic) |",
+           "| --- | --- | --- | --- | --- |"]
     group = None
     for s in SETTINGS:
         if s.key not in settings:
             continue
         if s.group != group:
-            md.append(f"| *{s.group}* | | | |")
+            md.append(f"| *{s.group}* | | | | |")
             group = s.group
         v = settings[s.key]
+        kin = v["kinematic"]
         md.append(f"| &nbsp;&nbsp;{s.label} | {pair(s.allsteps)} | {pair(s.paper)} | "
-                  f"{pair((v['d_all'], v['d_any']))} |")
+                  f"{pair((v['max_d_all'], v['max_d_any']))} | "
+                  f"{pair((kin['max_d_all'], kin['max_d_any']))} |")
     md += ["", "## Successes per d", "", "| setting | " + "d: successes / runs |", "| --- | --- |"]
     for k, v in settings.items():
         md.append(f"| {k} | " + ", ".join(f"{d}: {x['successes']}/{x['runs']}"
                                           for d, x in v["per_d"].items()) + " |")
-    md += ["", "## Runs", "", "| run | status | stones reached | fell | success |",
-           "| --- | --- | --- | --- | --- |"]
+    md += ["", "## Runs", "", "| run | seed | status | stones reached | fell | success "
+           "| kinematic success | wall (s) |", "| --- | --- | --- | --- | --- | --- | --- | --- |"]
     for r in rows:
         e = r.get("evaluation", {})
-        md.append(f"| {r['name']} | {_status(r)} | "
+        md.append(f"| {r['name']} | {r.get('meta', {}).get('run', '—')} | {_status(r)} | "
                   f"{e.get('stones_reached', '—')}/{e.get('n_stones', '—')} | "
-                  f"{_f(e.get('fell'))} | {_f(e.get('success'))} |")
+                  f"{_f(e.get('fell'))} | {_f(e.get('success'))} | "
+                  f"{_f(e.get('kinematic', {}).get('success'))} | {_f(r.get('wall_s'))} |")
     md += plausibility_table(rows)
     return data, "\n".join(md) + "\n"
 

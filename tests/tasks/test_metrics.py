@@ -121,19 +121,22 @@ def test_falling_into_the_pit_fails():
     assert m["reached"] == [True, True] and m["fell"] and not m["success"]
 
 
-def _row(d: float, ok: bool, status: str = "done") -> dict:
-    return {"status": status, "meta": {"d": d}, "evaluation": {"success": ok}}
+def _row(d: float, ok: bool, status: str = "done", kin: bool = True) -> dict:
+    return {"status": status, "meta": {"d": d},
+            "evaluation": {"success": ok, "kinematic": {"success": kin}}}
 
 
 def test_stepping_summary_is_the_largest_d_in_all_and_in_any_run():
     rows = [_row(0.4, True), _row(0.4, True), _row(0.6, True), _row(0.6, False),
-            _row(0.8, False), _row(0.8, True, "failed")]
+            _row(0.8, False, kin=True), _row(0.8, True, "failed")]
     s = summarize_setting(rows)
-    assert s["d_all"] == 0.4 and s["d_any"] == 0.6
-    assert s["per_d"]["0.60"] == {"runs": 2, "successes": 1}
-    assert summarize_setting([_row(0.4, False)]) == {"d_all": None, "d_any": None,
-                                                     "per_d": {"0.40": {"runs": 1,
-                                                                        "successes": 0}}}
+    assert s["max_d_all"] == 0.4 and s["max_d_any"] == 0.6
+    assert s["kinematic"] == {"max_d_all": 0.6, "max_d_any": 0.8}
+    assert s["per_d"]["0.60"] == {"runs": 2, "successes": 1, "kinematic_successes": 2}
+    assert summarize_setting([_row(0.4, False, kin=False)]) == {
+        "max_d_all": None, "max_d_any": None,
+        "kinematic": {"max_d_all": None, "max_d_any": None},
+        "per_d": {"0.40": {"runs": 1, "successes": 0, "kinematic_successes": 0}}}
 
 
 def test_hsi_summary_counts_failed_runs_as_failures():

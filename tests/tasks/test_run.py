@@ -103,9 +103,9 @@ def test_hsi_cli_json_reports_success_rate_and_contact_error(tmp_path):
     data = json.loads(result.output)
     sit = data["tasks"]["sit"]
     assert sit["clip"] == "kinematic" and sit["success_rate"] == 1.0
-    # within the paper's 20 cm (the contact clean-up lifts the seated pelvis out of the seat's
-    # geometry: 0.155 m here, 0.100 m without it; issue 15 tracks the metric and the seat)
-    assert sit["contact_error_m"] < 0.2
+    # the pelvis rests on the seat: its skin within 3 cm of the seat point, its joint within
+    # the paper's 20 cm (0.156 m above the seat, docs/tasks.md)
+    assert sit["contact_error_m"] < 0.03 and sit["joint_distance_m"] < 0.2
     assert data["overall"]["success_rate"] == 1.0
     assert "Ours (builtin, kinematic)" in (tmp_path / "table.md").read_text()
 
@@ -115,10 +115,11 @@ def test_stepping_stones_one_setting(tmp_path):
                     "--distances", "0.6", "--tracker", "none")
     assert data["trials"] == 1
     s = data["settings"]["flat_phi0"]
-    assert s["d_all"] == 0.6 and s["d_any"] == 0.6
+    assert s["max_d_all"] == 0.6 and s["max_d_any"] == 0.6
+    assert s["kinematic"] == {"max_d_all": 0.6, "max_d_any": 0.6}
     (row,) = data["rows"]
     assert row["evaluation"]["stones_reached"] == row["evaluation"]["n_stones"] == 5
-    assert "| &nbsp;&nbsp;Φ = 0 | 1.45, 1.50 | 1.40, 1.45 | 0.60, 0.60 |" in \
+    assert "| &nbsp;&nbsp;Φ = 0 | 1.45, 1.50 | 1.40, 1.45 | 0.60, 0.60 | 0.60, 0.60 |" in \
         (tmp_path / "table.md").read_text()
 
 

@@ -479,11 +479,12 @@ def _sit(hint: TaskHint, w: Walker) -> None:
                         "pelvis back toward the seat"))
     sit: dict[str, float] = {"hip_l": 85, "hip_r": 85, "knee_l": 90, "knee_r": 90,
                              "sh_l": 15, "sh_r": 15, "elb_l": 30, "elb_r": 30}
-    feet = tuple((name, tuple(_seated_ankle(np.array(p), seat, front))) for name, p in feet)
+    seated_feet = tuple((name, tuple(_seated_ankle(np.array(p), seat, front)))
+                        for name, p in feet)
     w.steps.append(Step(Posture({**sit, "spine": 12}, anchor=None,
-                                place=(("pelvis", tuple(target)),) + feet), 0.9,
+                                place=(("pelvis", tuple(target)),) + seated_feet), 0.9,
                         "The humanoid sits down with the pelvis on the seat, hands on the thighs"))
-    w.steps.append(Step(Posture(sit, anchor=None, place=(("pelvis", tuple(target)),) + feet),
+    w.steps.append(Step(Posture(sit, anchor=None, place=(("pelvis", tuple(target)),) + seated_feet),
                         0.8, "The humanoid sits upright on the seat and rests"))
 
 
