@@ -465,7 +465,7 @@ def _sit(hint: TaskHint, w: Walker) -> None:
     reach_back = edge if hint.front_edge is not None else OBJECT_RADIUS
     half_w = hint.width / 2 if hint.width is not None else OBJECT_RADIUS
     seat_print = Footprint(np.array(hint.point) + (edge - reach_back - SEAT_BACK) / 2 * front,
-                       front, ((edge + reach_back + SEAT_BACK) / 2, half_w))
+                           front, ((edge + reach_back + SEAT_BACK) / 2, half_w))
     way = route(w.path, stand, front, seat_print)
     w.walk_to(stand, h, via=way[:-1])
     feet = (("left_ankle", tuple(w.feet["left"])), ("right_ankle", tuple(w.feet["right"])))
