@@ -13,7 +13,14 @@ from freemotion.body.skeleton import SKELETON
 from freemotion.motion.clip import Clip
 from freemotion.physics.scene import Scene
 from freemotion.tasks.cases import TaskError, select
-from freemotion.tasks.hsi import HSI_TASKS, PAPER_TRIALS, POOL_SIZE, hsi_cases, object_pool
+from freemotion.tasks.hsi import (
+    BUILTIN_TRIALS,
+    HSI_TASKS,
+    PAPER_TRIALS,
+    POOL_SIZE,
+    hsi_cases,
+    object_pool,
+)
 from freemotion.tasks.metrics import SUCCESS_DISTANCE_M, contact_metrics, stepping_metrics
 from freemotion.tasks.stepping import SETTINGS, distances, stepping_case
 from freemotion.tasks.suite import task_cases
@@ -110,7 +117,7 @@ def test_stepping_cases_follow_the_settings_and_the_builtin_steps_on_every_stone
 
 
 def test_default_sizes_depend_on_the_model():
-    assert len(task_cases("hsi", builtin=True)) == 3 * 6
+    assert len(task_cases("hsi", builtin=True)) == 3 * BUILTIN_TRIALS == 30
     assert len(task_cases("hsi", builtin=False)) == 3 * 40
     builtin = task_cases("stepping-stones", builtin=True)
     assert {c.meta["run"] for c in builtin} == {0, 1}
