@@ -96,7 +96,13 @@ def result_summary(folder: Path, report: RunReport) -> dict:
         tracking = {"success": tr.success, "mpjpe_mm": tr.mpjpe_mm,
                     "failed_frame": tr.failed_frame, "reason": tr.reason}
     keyframes = json.loads((folder / "keyframes.json").read_text()).get("keyframes", [])
+    stages = dict(report.stages)
+    agents_s = float((report.agents or {}).get("wall_time_s", 0.0))
+    # the stages' own seconds, kept in report.json when a resumed run skips them (the agents'
+    # wall counts once: the keyframe stage includes it when it ran them)
+    compute_s = max(stages.pop("keyframes", 0.0), agents_s) + sum(stages.values())
     return {
+        "compute_s": round(compute_s, 2),
         "keyframes": max(0, len(keyframes) - 1),
         "duration_s": round(kin.num_frames / kin.fps, 3),
         "tracker": tr.tracker if tr is not None else None,

@@ -224,7 +224,7 @@ def hsi_table(rows: list[dict], info: dict) -> tuple[dict, str]:
     md += ["", f"Overall: success rate {_f(rate)} %, "
            f"contact error {_f(o['contact_error_m'], 3)} m over {o['trials']} trials.", "",
            "## Trials", "", "| trial | object | start (m) | status | contact error (m) | joint (m) "
-           "| success | kinematic error (m) | kinematic joint (m) | wall (s) |",
+           "| success | kinematic error (m) | kinematic joint (m) | compute (s) |",
            "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
     for r in rows:
         e = r.get("evaluation", {})
@@ -234,7 +234,7 @@ def hsi_table(rows: list[dict], info: dict) -> tuple[dict, str]:
                   f"{_f(e.get('joint_distance_m'), 3)} | {_f(e.get('success'))} | "
                   f"{_f(e.get('kinematic', {}).get('contact_error_m'), 3)} | "
                   f"{_f(e.get('kinematic', {}).get('joint_distance_m'), 3)} | "
-                  f"{_f(r.get('wall_s'))} |")
+                  f"{_f(r.get('compute_s', r.get('wall_s')))} |")
     md += plausibility_table(rows)
     return data, "\n".join(md) + "\n"
 
@@ -280,13 +280,15 @@ def stepping_table(rows: list[dict], info: dict) -> tuple[dict, str]:
         md.append(f"| {k} | " + ", ".join(f"{d}: {x['successes']}/{x['runs']}"
                                           for d, x in v["per_d"].items()) + " |")
     md += ["", "## Runs", "", "| run | seed | status | stones reached | fell | success "
-           "| kinematic success | wall (s) |", "| --- | --- | --- | --- | --- | --- | --- | --- |"]
+           "| kinematic success | compute (s) |",
+           "| --- | --- | --- | --- | --- | --- | --- | --- |"]
     for r in rows:
         e = r.get("evaluation", {})
         md.append(f"| {r['name']} | {r.get('meta', {}).get('run', '—')} | {_status(r)} | "
                   f"{e.get('stones_reached', '—')}/{e.get('n_stones', '—')} | "
                   f"{_f(e.get('fell'))} | {_f(e.get('success'))} | "
-                  f"{_f(e.get('kinematic', {}).get('success'))} | {_f(r.get('wall_s'))} |")
+                  f"{_f(e.get('kinematic', {}).get('success'))} | "
+                  f"{_f(r.get('compute_s', r.get('wall_s')))} |")
     md += plausibility_table(rows)
     return data, "\n".join(md) + "\n"
 

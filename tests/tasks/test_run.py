@@ -119,6 +119,8 @@ def test_stepping_stones_one_setting(tmp_path):
     assert s["kinematic"] == {"max_d_all": 0.6, "max_d_any": 0.6}
     (row,) = data["rows"]
     assert row["evaluation"]["stones_reached"] == row["evaluation"]["n_stones"] == 5
+    (full,) = json.loads((tmp_path / "table.json").read_text())["rows"]
+    assert full["compute_s"] >= full["wall_s"] * 0.5 > 0  # the stages' seconds, kept on resume
     assert "| &nbsp;&nbsp;Φ = 0 | 1.45, 1.50 | 1.40, 1.45 | 0.60, 0.60 | 0.60, 0.60 |" in \
         (tmp_path / "table.md").read_text()
 
