@@ -47,7 +47,7 @@ from freemotion.body.skeleton import SKELETON
 #: :data:`~.catalog.END_REACH`): a body gathers speed and brakes over two steps.
 STEP_M = 0.55
 #: Largest heading change per footstep (degrees) while walking / turning on the spot.
-TURN_WALKING_DEG = 40.0
+TURN_WALKING_DEG = 30.0
 TURN_IN_PLACE_DEG = 45.0
 #: Keyframe interval of a step on the spot (a turn, a closing step) and of the first lift,
 #: which starts from standing (s).
@@ -364,7 +364,7 @@ class Walker:
         """One footstep ``advance`` m along ``heading`` (the first leans into the walk)."""
         self.path = self.path + advance * forward_of(heading)
         side = self.next_side
-        lean = LEG_M * math.sin(math.radians(START_LEAN_DEG)) if first else 0.0
+        lean = 0.5 * LEG_M * math.sin(math.radians(START_LEAN_DEG)) if first else 0.0
         self.step(side, self.foot_spot(side, self.path, heading), heading,
                   f"The humanoid walks toward the target; the {side} foot steps forward",
                   dt=STEP_IN_PLACE_S if first else WALK_STEP_S, lean_m=lean)
