@@ -147,6 +147,24 @@ def test_cli_resume_refusal_is_a_usage_error_without_a_resume_hint(waved_copy):
     assert "continue with --resume" not in text
 
 
+def test_a_lock_whose_process_ends_within_the_grace_is_taken_over(waved_copy):
+    """A killed worker lives on for a moment; the retry of its run waits for it to end."""
+    import subprocess
+    import sys
+
+    from freemotion.pipeline.run_folder import LOCK
+
+    ending = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(0.2)"])
+    try:
+        (waved_copy / LOCK).write_text(str(ending.pid))
+        result = freemotion.generate("a person waves", llm="builtin", out=waved_copy, resume=True)
+        assert result.report.instruction == "a person waves"
+        assert not (waved_copy / LOCK).exists()  # taken over, then released
+    finally:
+        ending.kill()
+        ending.wait()
+
+
 def test_a_folder_another_live_run_holds_is_refused_and_a_stale_lock_is_taken_over(waved_copy):
     import subprocess
     import sys

@@ -31,6 +31,9 @@ TRACKING = "tracking.json"
 REPORT = "report.json"
 #: The lock file of a folder a run is working in (removed when it ends).
 LOCK = ".freemotion.lock"
+#: How long (s) a run waits for the process holding its folder's lock to end before it refuses
+#: to start (see :func:`_ends_within`).
+LOCK_GRACE_S = 3.0
 OUTPUTS = {
     "bvh": "motion.bvh",
     "glb": "motion.glb",
@@ -78,6 +81,18 @@ def _alive(pid: int) -> bool:
     except PermissionError:  # someone else's process
         return True
     return not _zombie(pid)
+
+
+def _ends_within(pid: int, seconds: float) -> bool:
+    """Whether ``pid`` is gone (or a zombie) within ``seconds``: a process killed with
+    SIGKILL is still alive for a moment, and on a loaded machine a batch's retry of its run
+    came within that moment."""
+    deadline = time.monotonic() + seconds
+    while time.monotonic() < deadline:
+        time.sleep(0.05)
+        if not _alive(pid):
+            return True
+    return False
 
 
 def _zombie(pid: int) -> bool:
@@ -128,7 +143,7 @@ class RunFolder:
                 fd = os.open(path, os.O_CREAT | os.O_EXCL | os.O_WRONLY)
             except FileExistsError:
                 pid = _lock_pid(path)
-                if pid is not None and _alive(pid):
+                if pid is not None and _alive(pid) and not _ends_within(pid, LOCK_GRACE_S):
                     raise FolderInUse(f"{self.path} is in use by another FreeMotion run (pid "
                                       f"{pid}, {path}); wait for it to end or stop it") from None
                 path.unlink(missing_ok=True)  # stale: its process is gone
