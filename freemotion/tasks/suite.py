@@ -57,15 +57,21 @@ def _kinematic(folder: Path) -> Clip:
     return Clip.load(folder / "motion_kinematic.npz")
 
 
+def _require_tracking(metrics: dict, which: str, report: RunReport) -> None:
+    """A tracked clip whose tracking failed is no success: the run's motion is then the
+    kinematic clip, not a simulated one (HSI and stepping stones alike)."""
+    if which == "tracked" and not (report.tracking is not None and report.tracking.success):
+        metrics["success"] = False
+        metrics["tracking_failed"] = True
+
+
 def evaluate_hsi(case: Case, folder: Path, report: RunReport) -> dict:
     """Contact metrics of a HSI trial (see :mod:`freemotion.tasks.metrics`)."""
     clip, which = evaluated_clip(folder, report)
     joint, target = case.meta["joint"], case.meta["target"]
     km = KinematicModel()
     m = contact_metrics(clip, joint, target, km)
-    if which == "tracked" and not (report.tracking is not None and report.tracking.success):
-        m["success"] = False
-        m["tracking_failed"] = True
+    _require_tracking(m, which, report)
     kin = contact_metrics(_kinematic(folder), joint, target, km)
     return {"clip": which, **m, "kinematic": {
         k: kin[k] for k in ("contact_error_m", "joint_distance_m", "success")}}
@@ -78,10 +84,7 @@ def evaluate_stepping(case: Case, folder: Path, report: RunReport) -> dict:
     scene = Scene.from_dict(case.scene)
     clip, which = evaluated_clip(folder, report)
     m = stepping_metrics(clip, scene)
-    if which == "tracked" and not (report.tracking is not None and report.tracking.success):
-        # as for HSI: the run's motion is then the kinematic clip, not a simulated one
-        m["success"] = False
-        m["tracking_failed"] = True
+    _require_tracking(m, which, report)
     kin = stepping_metrics(_kinematic(folder), scene)
     return {"clip": which, **m, "kinematic": {k: kin[k] for k in ("stones_reached", "success")}}
 

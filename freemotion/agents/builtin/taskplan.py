@@ -387,32 +387,24 @@ class Walker:
         for n in range(60):
             while targets and float(np.hypot(*(targets[0] - self.path)[[0, 2]])) < WAYPOINT_M:
                 targets.pop(0)  # a waypoint is passed, not stood on
-            if targets:
-                to_way = targets[0] - self.path
-                turn = wrap(heading_of(to_way) - self.heading)
-                h = wrap(self.heading + float(np.clip(turn, -TURN_WALKING_DEG,
-                                                      TURN_WALKING_DEG)))
-                reach = START_REACH[n] if n < len(START_REACH) else 1.0
-                advance = min(STEP_M * reach, float(np.hypot(*to_way[[0, 2]])))
-                if abs(turn) > TURN_WALKING_DEG:  # turn toward it on the spot, not around it
-                    advance = 0.0
-                self._walking_step(h, advance, first)
-                first = False
-                continue
-            to_goal = goal - self.path
-            dist = float(np.hypot(to_goal[0], to_goal[2]))
-            if dist < 0.08:
+            toward = targets[0] if targets else goal
+            dist = float(np.hypot(*(toward - self.path)[[0, 2]]))
+            if not targets and dist < 0.08:
                 break
-            turn = wrap(heading_of(to_goal) - self.heading)
+            turn = wrap(heading_of(toward - self.path) - self.heading)
             h = wrap(self.heading + float(np.clip(turn, -TURN_WALKING_DEG, TURN_WALKING_DEG)))
-            if not tail and dist <= STEP_M * sum(ending) and abs(turn) <= TURN_WALKING_DEG:
-                # near the goal: what is left in steps shaped like the walk's end
-                tail = [dist * r / sum(ending) for r in ending]
             reach = START_REACH[n] if n < len(START_REACH) else 1.0
-            advance = min(tail.pop(0) if tail else STEP_M * reach, dist)
-            if abs(turn) > TURN_WALKING_DEG:
-                # near the goal a turning walk would circle it: turn toward it on the spot
-                advance = 0.0 if dist < 2 * STEP_M else min(0.25, advance)
+            sharp = abs(turn) > TURN_WALKING_DEG
+            if targets:
+                # a sharp turn toward a waypoint is made on the spot, not around it
+                advance = 0.0 if sharp else min(STEP_M * reach, dist)
+            else:
+                if not tail and dist <= STEP_M * sum(ending) and not sharp:
+                    # near the goal: what is left in steps shaped like the walk's end
+                    tail = [dist * r / sum(ending) for r in ending]
+                advance = min(tail.pop(0) if tail else STEP_M * reach, dist)
+                if sharp:  # near the goal a turning walk would circle it: turn on the spot
+                    advance = 0.0 if dist < 2 * STEP_M else min(0.25, advance)
             self._walking_step(h, advance, first)
             first = False
         self.path = goal
@@ -454,17 +446,17 @@ def _seated_ankle(ankle: np.ndarray, seat: np.ndarray, front: np.ndarray) -> np.
 
 
 def _sit(hint: TaskHint, w: Walker) -> None:
-    front = _flat(hint.approach if hint.approach is not None
-                  else w.centre() - np.array(hint.point))
+    point = np.array(hint.point)
+    front = _flat(hint.approach if hint.approach is not None else w.centre() - point)
     edge = hint.front_edge if hint.front_edge is not None else 0.0
-    seat = np.array(hint.point) + max(0.0, edge - THIGH_ON_SEAT) * front
+    shift = max(0.0, edge - THIGH_ON_SEAT)  # toward the front of a deep seat
+    seat = point + shift * front
     h = heading_of(front)
-    stand = np.array(hint.point) + max(SIT_FEET_AHEAD + (seat - np.array(hint.point)) @ front,
-                                       edge + SIT_FEET_BEYOND_EDGE) * front
+    stand = point + max(SIT_FEET_AHEAD + shift, edge + SIT_FEET_BEYOND_EDGE) * front
     # the seat from its front edge back to about as far behind the point (its back)
     reach_back = edge if hint.front_edge is not None else OBJECT_RADIUS
     half_w = hint.width / 2 if hint.width is not None else OBJECT_RADIUS
-    seat_print = Footprint(np.array(hint.point) + (edge - reach_back - SEAT_BACK) / 2 * front,
+    seat_print = Footprint(point + (edge - reach_back - SEAT_BACK) / 2 * front,
                            front, ((edge + reach_back + SEAT_BACK) / 2, half_w))
     way = route(w.path, stand, front, seat_print)
     w.walk_to(stand, h, via=way[:-1])
