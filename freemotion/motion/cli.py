@@ -50,6 +50,10 @@ def register(app: typer.Typer, *, bench_app: typer.Typer, eval_app: typer.Typer)
         first_frame: FirstFrame = typer.Option(
             FirstFrame.auto, "--first-frame", help="Frame 1 as a T-pose reference line: drop "
             "it when it is one (auto), always drop it, or keep it."),
+        fit_feet: bool | None = typer.Option(
+            None, "--fit-feet/--no-fit-feet", show_default="on unless the file is FreeMotion's",
+            help="Put the planted feet flat on the ground (IK on the legs): the file's foot is "
+            "not ours."),
         as_json: bool = typer.Option(False, "--json", help="Print a JSON summary."),
     ) -> None:
         """Import a BVH file onto our skeleton and save it as a clip."""
@@ -57,7 +61,7 @@ def register(app: typer.Typer, *, bench_app: typer.Typer, eval_app: typer.Typer)
 
         drop = {FirstFrame.auto: None, FirstFrame.drop: True, FirstFrame.keep: False}
         clip = import_bvh(file, scale=scale, up=up.value, fps=fps, keep_global=keep_global,
-                          name_map=name_map, drop_tpose=drop[first_frame])
+                          name_map=name_map, drop_tpose=drop[first_frame], fit_feet=fit_feet)
         clip.save(out)
         summary = {"out": str(out), "frames": clip.num_frames, "fps": clip.fps,
                    "duration_s": clip.duration, **clip.meta}

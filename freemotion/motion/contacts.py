@@ -11,7 +11,10 @@ repairs a clip in four passes, all in the MuJoCo world frame (Z up, metres):
    :data:`PLANT_SLIDE_M` apart, plant it for the whole interval between them. Frames where it
    is low and slower than :data:`PLANT_SPEED_M_S` are planted too (clips without keyframes).
    Frames where the whole body is more than :data:`AIRBORNE_CLEARANCE_M` above the surface
-   (a flight phase) are never planted: a jump stays a jump.
+   (a flight phase) are never planted: a jump stays a jump. These thresholds are a keyframe
+   clip's; :class:`ContactRules` holds them, and :data:`MOCAP_RULES` are those of a retargeted
+   capture, whose standing feet may float: down within 10 cm and still (3-D speed), in flight
+   only above that, its feet kept on their own path and not flattened when on their toes.
 2. **Lift the body** where a part that is no end effector (a knee, the pelvis) is under the
    surface: the root rises by a smooth bump that covers the deficit (no pop).
 3. **Plant** by IK on the limb (:class:`~freemotion.body.ik.PositionIK` on the hip and knee, or
@@ -21,10 +24,11 @@ repairs a clip in four passes, all in the MuJoCo world frame (Z up, metres):
    from the interpolated pose to the planted one and back (smoothstep), except in flight
    frames. The sole turns flat over the first :data:`EASE_S` of the contact and back over its
    last (heel strike to foot flat, heel rise to toe-off; not at the clip's first and last
-   frames, where a contact neither starts nor ends), turning about the planted heel in
-   the first half of the contact and about the toes in the second, so it never slaps down in
-   the air. The horizontal position blends over the longer :data:`HORIZONTAL_EASE_S` (next to
-   a flight phase over :data:`EASE_S` too): a foot comes over its spot before it comes down
+   frames, where a contact neither starts nor ends), turning about the end of the sole that
+   stays down (the heel while the toes are up, the toes while the heel is up), so it never
+   slaps down in the air nor digs in. The horizontal position blends over the longer
+   :data:`HORIZONTAL_EASE_S` (next to a flight phase over :data:`EASE_S` too): a foot comes
+   over its spot before it comes down
    and lifts before it swings away. Between two keyframes that put an effector at the same
    place (down at one of them) its frames that are not planted keep that horizontal position,
    their height and orientation interpolated (a heel rising before toe-off does not slide).
@@ -85,6 +89,34 @@ LIFT_SPREAD_S = 0.15
 
 
 @dataclass(frozen=True)
+class ContactRules:
+    """How :func:`detect_contacts` tells a planted effector and a flight phase (m, m/s).
+
+    The defaults are a keyframe clip's: its feet are on the ground where a keyframe put them.
+    :data:`MOCAP_RULES` are a retargeted capture's, whose feet may stand centimetres above or
+    below the ground (the source's foot is not ours)."""
+
+    plant_clearance_m: float = PLANT_CLEARANCE_M  # down when the geometry is this close
+    plant_speed_m_s: float = PLANT_SPEED_M_S  # planted when also slower than this …
+    vertical_speed: bool = False  # … counting the vertical speed too (a take-off rises)
+    airborne_clearance_m: float = AIRBORNE_CLEARANCE_M  # flight when the whole body is higher
+    #: hold a planted effector at one place (a keyframe clip's feet drift between keyframes);
+    #: False keeps its own horizontal path and fixes only its height and sole (a capture's feet
+    #: are where the subject put them)
+    hold_place: bool = True
+    #: a foot whose sole is tilted more than this from level (degrees) is not planted flat (a
+    #: captured foot on its toes or its edge stays as it was)
+    flat_max_tilt_deg: float = 180.0
+
+
+#: Rules for retargeted motion capture: a foot standing still (3-D speed: a take-off rises
+#: slowly sideways) up to 10 cm above the ground is planted, as a subject's foot standing 5 cm
+#: higher than ours over a whole clip was measured; a low flight's feet are too fast to plant.
+MOCAP_RULES = ContactRules(plant_clearance_m=0.10, vertical_speed=True,
+                           airborne_clearance_m=0.10, hold_place=False, flat_max_tilt_deg=45.0)
+
+
+@dataclass(frozen=True)
 class Effector:
     """An end point that can hold a contact: ``joint`` (whose origin is held), the joints whose
     hinges the IK moves, the bodies whose geometry touches, and whether it is held flat."""
@@ -102,6 +134,8 @@ EFFECTORS: tuple[Effector, ...] = (
     Effector("right_wrist", ("right_shoulder", "right_elbow"), ("right_wrist", "right_fingers"),
              False),
 )
+#: The feet alone (what a capture's clean-up plants: its hands rarely touch the ground).
+FOOT_EFFECTORS: tuple[Effector, ...] = tuple(e for e in EFFECTORS if e.flat)
 
 
 @dataclass(frozen=True)
@@ -269,26 +303,31 @@ class _Solver:
 
 
 def detect_contacts(clip: Clip, surface: Surface | None = None,
-                    effectors: Sequence[Effector] = EFFECTORS) -> dict[str, np.ndarray]:
-    """(T,) planted mask of each effector (module docstring, pass 1)."""
+                    effectors: Sequence[Effector] = EFFECTORS,
+                    rules: ContactRules = ContactRules()) -> dict[str, np.ndarray]:
+    """(T,) planted mask of each effector (module docstring, pass 1; thresholds from
+    ``rules``)."""
     surf = surface or _flat_ground
     geo = _Geometry(shared_kinematics())
     n = clip.num_frames
     clear = np.stack([geo.clearance(clip.pose(i), surf) for i in range(n)])  # (T, G)
-    airborne = clear.min(axis=1) > AIRBORNE_CLEARANCE_M
+    airborne = clear.min(axis=1) > rules.airborne_clearance_m
     joints = clip.joint_positions()
     keys = [int(k) for k in clip.meta.get("keyframe_frames", []) if 0 <= int(k) < n]
     out: dict[str, np.ndarray] = {}
     for eff in effectors:
         c = clear[:, geo.of_effector[eff.joint]].min(axis=1)
-        xy = joints[:, SKELETON.index[eff.joint], :2]
-        low = c < PLANT_CLEARANCE_M
+        at = joints[:, SKELETON.index[eff.joint], :3 if rules.vertical_speed else 2]
+        xy = at[:, :2]
+        low = c < rules.plant_clearance_m
         speed = np.zeros(n)
         if n > 1:
-            step = np.linalg.norm(np.diff(xy, axis=0), axis=1) * clip.fps
+            step = np.linalg.norm(np.diff(at, axis=0), axis=1) * clip.fps
             speed[1:] = step
-            speed[:-1] = np.maximum(speed[:-1], step) if n > 1 else speed[:-1]
-        planted = low & (speed < PLANT_SPEED_M_S)
+            speed[:-1] = np.maximum(speed[:-1], step)
+        planted = low & (speed < rules.plant_speed_m_s)
+        if eff.flat and rules.flat_max_tilt_deg < 180.0:
+            planted &= _sole_tilt_deg(clip, eff) <= rules.flat_max_tilt_deg
         for a, b in zip(keys[:-1], keys[1:], strict=True):
             if low[a] and low[b] and np.linalg.norm(xy[b] - xy[a]) < PLANT_SLIDE_M:
                 planted[a:b + 1] = True
@@ -298,9 +337,11 @@ def detect_contacts(clip: Clip, surface: Surface | None = None,
 
 
 def clean_contacts(clip: Clip, surface: Surface | None = None,
-                   effectors: Sequence[Effector] = EFFECTORS) -> tuple[Clip, ContactReport]:
-    """The clip with its contacts cleaned up (module docstring) and what was done. The input is
-    not changed; the result's ``meta["contacts"]`` holds :meth:`ContactReport.to_dict`."""
+                   effectors: Sequence[Effector] = EFFECTORS,
+                   rules: ContactRules = ContactRules()) -> tuple[Clip, ContactReport]:
+    """The clip with its contacts cleaned up (module docstring) and what was done; ``rules``
+    say how contacts are told (:data:`MOCAP_RULES` for motion capture). The input is not
+    changed; the result's ``meta["contacts"]`` holds :meth:`ContactReport.to_dict`."""
     surf = surface or _flat_ground
     km = shared_kinematics()
     geo = _Geometry(km)
@@ -308,9 +349,9 @@ def clean_contacts(clip: Clip, surface: Surface | None = None,
     n, fps = clip.num_frames, clip.fps
     poses = [clip.pose(i) for i in range(n)]
     report = ContactReport()
-    planted = detect_contacts(clip, surf, effectors)
+    planted = detect_contacts(clip, surf, effectors, rules)
     clear0 = np.stack([geo.clearance(p, surf) for p in poses])
-    airborne = clear0.min(axis=1) > AIRBORNE_CLEARANCE_M
+    airborne = clear0.min(axis=1) > rules.airborne_clearance_m
 
     # pass 2: parts that are no end effector under the surface lift the root
     limb = np.zeros(len(geo.geoms), dtype=bool)
@@ -333,7 +374,6 @@ def clean_contacts(clip: Clip, surface: Surface | None = None,
         ji = SKELETON.index[eff.joint]
         w = np.zeros(n)
         w_rot = np.zeros(n)
-        pivot = np.zeros((n, 3))  # the sole point the foot turns about, in the foot's frame
         goal = np.zeros((n, 3))
         rot_goal = np.tile(np.eye(3), (n, 1, 1))
         w_h = np.zeros(n)
@@ -364,7 +404,7 @@ def clean_contacts(clip: Clip, surface: Surface | None = None,
             for f in range(max(0, s - ease_in), min(n - 1, e + ease_out) + 1):
                 wh = 0.0 if airborne[f] and not (s <= f <= e) else _ramp(f, s, e, ease_in,
                                                                          ease_out)
-                if wh > w_h[f]:
+                if wh > w_h[f] and rules.hold_place:
                     w_h[f], goal_h[f] = wh, point
             lo, hi = max(0, s - ease), min(n - 1, e + ease)
             for f in range(lo, hi + 1):
@@ -380,11 +420,10 @@ def clean_contacts(clip: Clip, surface: Surface | None = None,
                 if wf > w[f]:
                     w[f], w_rot[f] = wf, wr
                     goal[f] = point
-                    if eff.flat:  # a hand has no sole to turn about
-                        pivot[f] = pivots[eff.joint][0 if 2 * f < s + e else 1]
-                    if rot is not None:
-                        rot_goal[f] = rot
-        plans[eff.joint] = (w, w_rot, pivot, goal, rot_goal, w_h, goal_h)
+                    if rot is not None:  # one heading, or the foot's own when it may pivot
+                        rot_goal[f] = rot if rules.hold_place else _flat_rotation(
+                            km.body_rotations(poses[f])[ji])
+        plans[eff.joint] = (w, w_rot, goal, rot_goal, w_h, goal_h)
     holds = {eff.joint: _held_frames(clip, clear0[:, geo.of_effector[eff.joint]].min(axis=1),
                                      planted[eff.joint], airborne, eff) for eff in effectors}
 
@@ -394,7 +433,7 @@ def clean_contacts(clip: Clip, surface: Surface | None = None,
         out = [q.copy() for q in base]
         short = np.zeros(n)
         for eff in effectors:
-            w, w_rot, pivot, goal, rot_goal, w_h, goal_h = plans[eff.joint]
+            w, w_rot, goal, rot_goal, w_h, goal_h = plans[eff.joint]
             ji = SKELETON.index[eff.joint]
             held_at = holds[eff.joint]
             for f in np.flatnonzero((w > 0) | (held_at >= 0) | (w_h > 0)):
@@ -408,9 +447,12 @@ def clean_contacts(clip: Clip, surface: Surface | None = None,
                     pair = Rotation.from_matrix(np.stack([have_rot, rot_goal[f]]))
                     rot_t = (pair[0] * Rotation.from_rotvec(
                         w_rot[f] * (pair[0].inv() * pair[1]).as_rotvec())).as_matrix()
-                    # the heel (first half) or the toes (second half) stay where the flat
-                    # foot puts them while the foot turns
-                    want = goal[f] + rot_goal[f] @ pivot[f] - rot_t @ pivot[f]
+                    # the end of the sole that stays down (the heel while the toes are up,
+                    # the toes while the heel is up) stays where the flat foot puts it
+                    heel, toe = pivots[eff.joint]
+                    up = (rot_t @ (toe - heel))[2] - (rot_goal[f] @ (toe - heel))[2]
+                    pivot = heel if up >= 0.0 else toe
+                    want = goal[f] + rot_goal[f] @ pivot - rot_t @ pivot
                 target = w[f] * want + (1.0 - w[f]) * have
                 target[:2] = w_h[f] * want[:2] + (1.0 - w_h[f]) * have[:2]
                 if held_at[f] >= 0:
@@ -457,7 +499,7 @@ def clean_contacts(clip: Clip, surface: Surface | None = None,
 
     out = Clip(fps, np.stack([p.root_pos for p in poses]), np.stack([p.root_quat for p in poses]),
                np.stack([p.angles for p in poses]), dict(clip.meta))
-    for span in report.spans:
+    for span in report.spans if rules.hold_place else ():  # else the feet move as they did
         report.max_plant_error_m = max(report.max_plant_error_m,
                                        float(plant_errors(out, span).max()))
     out.meta["contacts"] = report.to_dict()
@@ -523,6 +565,17 @@ def plant_errors(clip: Clip, span: ContactSpan) -> np.ndarray:
     heel, toe = km.site_position(f"{side}_heel"), km.site_position(f"{side}_toes_tip")
     first = 2 * np.arange(span.start, span.end + 1) < span.start + span.end
     return np.linalg.norm(pts - np.where(first[:, None], heel, toe), axis=1)
+
+
+def _sole_tilt_deg(clip: Clip, eff: Effector) -> np.ndarray:
+    """(T,) angle (degrees) between the sole of foot ``eff`` and the level, per frame (the
+    standing pose's foot is level)."""
+    km = shared_kinematics()
+    ji = SKELETON.index[eff.joint]
+    level = km.body_rotations(Pose.standing())[ji]
+    up = np.array([km.body_rotations(clip.pose(f))[ji] @ level.T[:, 2]
+                   for f in range(clip.num_frames)])
+    return np.degrees(np.arccos(np.clip(up[:, 2], -1.0, 1.0)))
 
 
 def _rest_sole_offsets(km: KinematicModel, geo: _Geometry,

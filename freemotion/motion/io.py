@@ -58,23 +58,25 @@ def _reason(error: Exception, path: Path) -> str:
 
 def import_bvh(path: str | Path, *, fps: float | None = 20.0, scale: float | None = None,
                up: str = "auto", keep_global: bool = False, name_map: str | None = None,
-               drop_tpose: bool | None = None) -> Clip:
+               drop_tpose: bool | None = None, fit_feet: bool | None = None) -> Clip:
     """Read the BVH file ``path`` (whatever its suffix) and retarget it onto our skeleton with
     :func:`freemotion.motion.retarget.retarget`, whose options these are: ``fps`` the output
     frame rate (frames per second; None keeps the file's), ``scale`` metres per file unit (None:
     our leg length over the file's), ``up`` the file's up axis (``"y"``, ``"z"``, ``"auto"``),
     ``keep_global`` keeps the file's placement and heading, ``name_map`` a joint-name map (None:
-    detect), ``drop_tpose`` drops a T-pose first line (None: detect).
+    detect), ``drop_tpose`` drops a T-pose first line (None: detect), ``fit_feet`` puts the
+    planted feet flat on the ground (None: unless the skeleton is FreeMotion's own).
 
     Raises :class:`ClipReadError` for a missing, unreadable or malformed file or a skeleton that
     cannot be mapped."""
     return _import_bvh(Path(path), ALLOWED_BVH, fps=fps, scale=scale, up=up,
-                       keep_global=keep_global, name_map=name_map, drop_tpose=drop_tpose)
+                       keep_global=keep_global, name_map=name_map, drop_tpose=drop_tpose,
+                       fit_feet=fit_feet)
 
 
 def load_clip(path: str | Path, *, fps: float | None = 20.0, scale: float | None = None,
               up: str = "auto", keep_global: bool = False, name_map: str | None = None,
-              drop_tpose: bool | None = None) -> Clip:
+              drop_tpose: bool | None = None, fit_feet: bool | None = None) -> Clip:
     """The clip in ``path``: a ``.bvh`` file is imported as :func:`import_bvh` does (the keyword
     options are its options; ``fps`` is the frame rate of the import); any other file is read
     as a FreeMotion clip (``freemotion.clip/1`` ``.npz``, :meth:`Clip.load`), which keeps its
@@ -87,7 +89,8 @@ def load_clip(path: str | Path, *, fps: float | None = 20.0, scale: float | None
     _check_file(path, ALLOWED_CLIPS)
     if path.suffix.lower() == ".bvh":
         clip = _import_bvh(path, ALLOWED_CLIPS, fps=fps, scale=scale, up=up,
-                           keep_global=keep_global, name_map=name_map, drop_tpose=drop_tpose)
+                           keep_global=keep_global, name_map=name_map, drop_tpose=drop_tpose,
+                           fit_feet=fit_feet)
     else:
         if not zipfile.is_zipfile(path):  # numpy would try it as a pickle and say so
             raise ClipReadError(path, "not a .npz archive",
@@ -109,14 +112,15 @@ def _check_file(path: Path, allowed: str) -> None:
 
 
 def _import_bvh(path: Path, allowed: str, *, fps: float | None, scale: float | None, up: str,
-                keep_global: bool, name_map: str | None, drop_tpose: bool | None) -> Clip:
+                keep_global: bool, name_map: str | None, drop_tpose: bool | None,
+                fit_feet: bool | None) -> Clip:
     from freemotion.motion.bvh import read_bvh
     from freemotion.motion.retarget import retarget
 
     _check_file(path, allowed)
     try:
         return retarget(read_bvh(path), scale=scale, up=up, fps=fps, keep_global=keep_global,
-                        drop_tpose=drop_tpose, name_map=name_map)
+                        drop_tpose=drop_tpose, name_map=name_map, fit_feet=fit_feet)
     except (OSError, ValueError) as e:  # BvhError, RetargetError and ClipError are ValueErrors
         raise ClipReadError(path, _reason(e, path), allowed) from None
 

@@ -30,7 +30,9 @@ fits our body's proportions (for the CMU subjects this gives 0.052–0.059 m/uni
 unit is 0.056444 m). Then, unless ``keep_global``, the clip is turned about the vertical so that
 the pelvis faces +X at frame 0, moved so it starts above the origin, and shifted vertically so
 that a low percentile (:data:`GROUND_PERCENTILE`) of the per-frame lowest geometry point is at
-z = 0 (a percentile, not the minimum, so that one bad frame does not lift the rest).
+z = 0 (a percentile, not the minimum, so that one bad frame does not lift the rest), and its
+planted feet are put flat on the ground by IK on the legs (:func:`fit_feet_to_ground`; our
+foot is not the source's, so a capture's standing foot may otherwise tilt or float).
 """
 
 from __future__ import annotations
@@ -51,6 +53,7 @@ from freemotion.body.skeleton import END_SITES, SKELETON
 from freemotion.errors import InputError
 from freemotion.motion.bvh import ROTATION_CHANNELS, Bvh
 from freemotion.motion.clip import Clip
+from freemotion.motion.contacts import FOOT_EFFECTORS, MOCAP_RULES, clean_contacts
 from freemotion.motion.euler import align_quat_signs, angles_from_matrices
 from freemotion.motion.interpolate import DEFAULT_FPS, resample
 
@@ -111,6 +114,8 @@ def _sided(name: str, centre: dict[str, str | tuple[str, ...]],
 
 
 _LIMB = ("collar", "fingers", "toes")
+#: The name map of FreeMotion's own BVH export (its skeleton is ours).
+OWN_MAP = "freemotion"
 NAME_MAPS: tuple[NameMap, ...] = (
     _sided("cmu", dict(pelvis="Hips", spine="LowerBack", chest="Spine", upper_chest="Spine1",
                        neck="Neck", head="Head"),
@@ -132,7 +137,7 @@ NAME_MAPS: tuple[NameMap, ...] = (
            dict(hip="LeftUpLeg", knee="LeftLeg", ankle="LeftFoot", toes="LeftToe",
                 collar="LeftShoulder", shoulder="LeftArm", elbow="LeftForeArm",
                 wrist="LeftHand"), set(_LIMB)),
-    NameMap("freemotion", {n: (n,) for n in SKELETON.names}, frozenset()),
+    NameMap(OWN_MAP, {n: (n,) for n in SKELETON.names}, frozenset()),
 )
 MAPS_BY_NAME = {m.name: m for m in NAME_MAPS}
 
@@ -337,12 +342,15 @@ def leg_length_scale(bvh: Bvh, idx: dict[str, int]) -> float:
 
 def retarget(bvh: Bvh, *, scale: float | None = None, up: str = "auto",
              fps: float | None = DEFAULT_FPS, keep_global: bool = False,
-             drop_tpose: bool | None = None, name_map: str | None = None) -> Clip:
+             drop_tpose: bool | None = None, name_map: str | None = None,
+             fit_feet: bool | None = None) -> Clip:
     """A :class:`Clip` of our humanoid performing the BVH's motion (see the module docstring).
 
     ``scale``: metres per file unit (default: leg-length ratio). ``up``: ``"y"``, ``"z"`` or
     ``"auto"``. ``fps``: output frame rate (None keeps the file's). ``drop_tpose``: drop a T-pose
-    reference first line (None: detect it)."""
+    reference first line (None: detect it). ``fit_feet`` (on the ground, so not with
+    ``keep_global``): planted feet flat on the ground (:func:`fit_feet_to_ground`); None: unless
+    the file's skeleton is FreeMotion's own (its feet are ours already)."""
     m, idx = detect_map(bvh, name_map)
     tpose = has_tpose_line(bvh) if drop_tpose is None else bool(drop_tpose)
     motion = bvh.with_motion(bvh.motion[1:]) if tpose and bvh.num_frames > 1 else bvh
@@ -383,7 +391,21 @@ def retarget(bvh: Bvh, *, scale: float | None = None, up: str = "auto",
         clip = resample(clip, float(fps))
     if not keep_global:
         clip = place_on_ground(face_plus_x(clip))
+        if fit_feet or (fit_feet is None and m.name != OWN_MAP):
+            clip = fit_feet_to_ground(clip)
     return clip
+
+
+def fit_feet_to_ground(clip: Clip) -> Clip:
+    """The clip with its planted feet flat on the ground (z = 0), by the contact clean-up of
+    :mod:`freemotion.motion.contacts` with :data:`~freemotion.motion.contacts.MOCAP_RULES`
+    (IK on the legs; the root sinks only where a leg cannot reach down).
+
+    Our foot is not the source's: its sole, its ankle height and its rest pitch differ, so the
+    rotations a capture gives can leave a standing foot tilted (the toes 10–17° up over a whole
+    CMU clip) or above the ground (5 cm for seconds), and a tracker standing that foot on the
+    ground loses its balance. Flight phases are left alone."""
+    return clean_contacts(clip, effectors=FOOT_EFFECTORS, rules=MOCAP_RULES)[0]
 
 
 def face_plus_x(clip: Clip) -> Clip:
