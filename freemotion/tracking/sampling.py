@@ -95,7 +95,9 @@ class CostWeights:
     body_local: float = 1.0  # mean root-relative body-position error (m)
     root_pos: float = 2.0  # |pelvis world position error| (m)
     root_height: float = 2.0  # |pelvis height error| (m)
-    root_rot: float = 0.3  # pelvis orientation error angle (rad)
+    # As heavy as the torso's: at 0.3 the pelvis lagged a punch's or a turn's quick hip
+    # rotation past the 15° bound (bench/results/2026-12-24-mocap-feet.md).
+    root_rot: float = 1.0  # pelvis orientation error angle (rad)
     joints: float = 0.1  # mean |hinge angle error| (rad)
     root_vel: float = 0.3  # |pelvis linear velocity error| (m/s)
     feet: float = 1.0  # mean world error of the ankles and toes (m)
