@@ -160,16 +160,13 @@ class PositionIK:
         return q, cost, it
 
     def solve(self, pose: Pose, targets: list[Target], hinges: list[tuple[int, int]],
-              max_iterations: int = 100, retries: bool = True) -> IKResult:
+              max_iterations: int = 100) -> IKResult:
         """Move only ``hinges`` of ``pose`` (a copy) so the targets' joints reach their targets.
 
         When the first descent stops short or ends against joint limits (a straight knee or
         elbow is a singular start, where the nearest solution is often a hyper-extended one),
         it is retried once with those one-sided hinges bent 40 degrees into their range; the
-        result that reaches the target with fewer hinges at a limit is kept; a target still
-        missed gets a few restarts from spread-out starts. ``retries`` False skips both (a
-        caller that knows the target is out of the limb's reach, where no start does better
-        than the stretched limb).
+        result that reaches the target with fewer hinges at a limit is kept.
         """
         work = pose.copy()
         rows = np.array([h[0] for h in hinges], dtype=int)
@@ -184,7 +181,7 @@ class PositionIK:
         one_sided = (hi - lo > np.radians(90)) & ((lo > -np.radians(10)) | (hi < np.radians(10)))
         n_limits = self._count_limits(q, lo, hi, q0)
         stuck = self._count_limits(q, lo, hi, q0, one_sided) > 0
-        if retries and one_sided.any() and (np.sqrt(cost) > POSITION_TOLERANCE or stuck):
+        if one_sided.any() and (np.sqrt(cost) > POSITION_TOLERANCE or stuck):
             bend = np.where(lo > -np.radians(10), lo + np.radians(40), hi - np.radians(40))
             seed = q0.copy()
             far = np.abs(q0 - bend) > np.radians(20)
@@ -198,7 +195,7 @@ class PositionIK:
                 (not ok1 and cost2 < cost - 1e-12)))
             if better:
                 q, cost = q2, cost2
-        if retries and np.sqrt(cost) > POSITION_TOLERANCE and len(q) <= RESTART_MAX_HINGES:
+        if np.sqrt(cost) > POSITION_TOLERANCE and len(q) <= RESTART_MAX_HINGES:
             # Joint limits can trap a descent in a local minimum: a few deterministic restarts
             # from spread-out starts inside the ranges; keep the best.
             rng = np.random.default_rng(RESTART_SEED)

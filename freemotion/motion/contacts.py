@@ -283,14 +283,6 @@ class _Solver:
     def __init__(self, km: KinematicModel):
         self.km = km
         self.ik = PositionIK(km)
-        rest = km.joint_positions(Pose.standing())
-        #: per effector, its chain's first joint and the chain's length (m, hip → knee → ankle)
-        self.reach_of = {}
-        for eff in EFFECTORS:
-            chain = [SKELETON.index[j] for j in (*eff.chain, eff.joint)]
-            self.reach_of[eff.joint] = (chain[0], float(sum(
-                np.linalg.norm(rest[b] - rest[a]) for a, b in zip(chain[:-1], chain[1:],
-                                                                  strict=True))))
 
     def set_world_rotation(self, pose: Pose, joint: str, world: np.ndarray) -> None:
         rots = self.km.body_rotations(pose)
@@ -304,12 +296,7 @@ class _Solver:
               rotation: np.ndarray | None) -> Pose:
         """``pose`` with ``eff``'s chain moved so its joint reaches ``point`` (and its body
         turned to ``rotation``, world, when given)."""
-        root, length = self.reach_of[eff.joint]
-        # Out of reach (a planted leg too short for the ground: the pelvis sinks after), the
-        # stretched limb is the answer and the IK's retries cannot find a better one.
-        far = float(np.linalg.norm(point - self.km.joint_positions(pose)[root])) > length
-        out = self.ik.solve(pose, [Target(eff.joint, point)], hinges_of(eff.chain),
-                            retries=not far).pose
+        out = self.ik.solve(pose, [Target(eff.joint, point)], hinges_of(eff.chain)).pose
         if rotation is not None:
             self.set_world_rotation(out, eff.joint, rotation)
         return out
