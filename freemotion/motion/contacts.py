@@ -28,12 +28,11 @@ repairs a clip in four passes, all in the MuJoCo world frame (Z up, metres):
    stays down (the heel while the toes are up, the toes while the heel is up), so it never
    slaps down in the air nor digs in. The horizontal position blends over the longer
    :data:`HORIZONTAL_EASE_S` (next to a flight phase over :data:`EASE_S` too): a foot comes
-   over its spot before it comes down
-   and lifts before it swings away. Between two keyframes that put an effector at the same
-   place (down at one of them) its frames that are not planted keep that horizontal position,
-   their height and orientation interpolated (a heel rising before toe-off does not slide).
-   Where a planted limb cannot reach down to its target, the root sinks by a smooth
-   profile of the shortfall and the limbs are solved again.
+   over its spot before it comes down and lifts before it swings away. Between two keyframes
+   that put an effector at the same place (down at one of them) its frames that are not
+   planted keep that horizontal position, their height and orientation interpolated (a heel
+   rising before toe-off does not slide). Where a planted limb cannot reach down to its
+   target, the root sinks by a smooth profile of the shortfall and the limbs are solved again.
 4. **Clear the ground**: a foot or hand whose geometry dips under the surface outside a contact
    is raised by IK on its limb; what IK cannot clear is covered by a last root lift.
 
@@ -372,6 +371,8 @@ def clean_contacts(clip: Clip, surface: Surface | None = None,
     for eff in effectors:
         mask = planted[eff.joint]
         ji = SKELETON.index[eff.joint]
+        # a foot that keeps its own path keeps its own heading too
+        own = None if rules.hold_place or not eff.flat else _world_rotations(poses, eff.joint)
         w = np.zeros(n)
         w_rot = np.zeros(n)
         goal = np.zeros((n, 3))
@@ -421,8 +422,7 @@ def clean_contacts(clip: Clip, surface: Surface | None = None,
                     w[f], w_rot[f] = wf, wr
                     goal[f] = point
                     if rot is not None:  # one heading, or the foot's own when it may pivot
-                        rot_goal[f] = rot if rules.hold_place else _flat_rotation(
-                            km.body_rotations(poses[f])[ji])
+                        rot_goal[f] = rot if own is None else _flat_rotation(own[f])
         plans[eff.joint] = (w, w_rot, goal, rot_goal, w_h, goal_h)
     holds = {eff.joint: _held_frames(clip, clear0[:, geo.of_effector[eff.joint]].min(axis=1),
                                      planted[eff.joint], airborne, eff) for eff in effectors}
@@ -567,14 +567,19 @@ def plant_errors(clip: Clip, span: ContactSpan) -> np.ndarray:
     return np.linalg.norm(pts - np.where(first[:, None], heel, toe), axis=1)
 
 
+def _world_rotations(poses: Sequence[Pose], joint: str) -> np.ndarray:
+    """(T, 3, 3) world rotation of ``joint``'s body in each pose (MuJoCo frame)."""
+    km = shared_kinematics()
+    ji = SKELETON.index[joint]
+    return np.stack([km.body_rotations(p)[ji] for p in poses])
+
+
 def _sole_tilt_deg(clip: Clip, eff: Effector) -> np.ndarray:
     """(T,) angle (degrees) between the sole of foot ``eff`` and the level, per frame (the
     standing pose's foot is level)."""
-    km = shared_kinematics()
-    ji = SKELETON.index[eff.joint]
-    level = km.body_rotations(Pose.standing())[ji]
-    up = np.array([km.body_rotations(clip.pose(f))[ji] @ level.T[:, 2]
-                   for f in range(clip.num_frames)])
+    level = _world_rotations([Pose.standing()], eff.joint)[0]
+    rots = _world_rotations([clip.pose(f) for f in range(clip.num_frames)], eff.joint)
+    up = rots @ level.T[:, 2]
     return np.degrees(np.arccos(np.clip(up[:, 2], -1.0, 1.0)))
 
 
