@@ -225,7 +225,7 @@ def generate(
     from freemotion.api import generate as run_pipeline
     from freemotion.pipeline.display import PipelineProgress, summary_lines
 
-    console = Console(stderr=True)
+    console = Console(stderr=True, soft_wrap=True)
     folder = resume or out
     if samples < 1:
         console.print("[red]error:[/red] --samples must be at least 1")

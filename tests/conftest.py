@@ -1,4 +1,5 @@
-"""Suite-wide settings: the ``shared`` marker and the hypothesis profiles (see tests/README.md)."""
+"""Suite-wide settings: the ``shared`` marker, the hypothesis profiles and the grouping of tests
+for parallel workers (see tests/README.md)."""
 
 from __future__ import annotations
 
@@ -21,6 +22,20 @@ def pytest_configure(config: pytest.Config) -> None:
         "markers", "shared(name): needs the project's shared material 'cmu' (../shared/mocap/cmu) "
                    "or 'paper' or 'transcripts'; skipped without it, failed with "
                    "FREEMOTION_REQUIRE_SHARED=1")
+
+
+#: Session fixtures that take long to build: every test using one runs on the same worker, so
+#: under ``pytest -n N`` (``make test``) each is built once.
+_SHARED_FIXTURE_GROUPS = ("cmu_clips", "cmu_bvh")
+
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    """Group tests for ``--dist loadgroup``: by file (module fixtures are built once), and the
+    users of a slow session fixture together."""
+    for item in items:
+        names = getattr(item, "fixturenames", ())
+        group = next((f for f in _SHARED_FIXTURE_GROUPS if f in names), item.nodeid.split("::")[0])
+        item.add_marker(pytest.mark.xdist_group(group))
 
 
 def pytest_runtest_setup(item: pytest.Item) -> None:

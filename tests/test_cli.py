@@ -51,3 +51,22 @@ def test_the_command_line_starts_without_the_optional_pytorch():
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                           check=True)
     assert done.stdout.strip() == "False"
+
+
+@pytest.mark.parametrize("command", ["scene", "export"])
+def test_a_written_path_is_printed_whole_on_a_narrow_terminal(tmp_path, monkeypatch, command):
+    # a user copies the path from the terminal: rich must not break it at the console width
+    from freemotion.tracking.synthetic import standing
+
+    monkeypatch.setenv("COLUMNS", "40")
+    folder = tmp_path / ("a_folder_name_longer_than_the_terminal_is_wide" * 2)
+    folder.mkdir()
+    if command == "scene":
+        out, args = folder / "scene.json", ["scene", "flat"]
+    else:
+        out = folder / "clip.bvh"
+        args = ["export", str(standing(0.5).save(tmp_path / "c.npz")), "--format", "bvh"]
+    result = CliRunner().invoke(app, [*args, "--out", str(out)])
+    assert result.exit_code == 0, result.output
+    assert out.exists()
+    assert str(out) in result.output, result.output

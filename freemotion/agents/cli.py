@@ -73,7 +73,7 @@ def register(app: typer.Typer, *, bench_app: typer.Typer, eval_app: typer.Typer)
         from freemotion.agents.session import SessionError, run_keyframes
         from freemotion.llm import LLMError
 
-        err = Console(stderr=True)
+        err = Console(stderr=True, soft_wrap=True)
         if tracker != "none":
             raise typer.BadParameter("only --tracker none is available in this stage",
                                      param_hint="--tracker")

@@ -68,9 +68,10 @@ def register(app: typer.Typer, *, bench_app: typer.Typer, eval_app: typer.Typer)
         if as_json:
             typer.echo(json.dumps(summary))
         else:
-            Console().print(f"wrote {out}: {clip.num_frames} frames at {clip.fps:g} fps "
-                            f"(map {clip.meta['name_map']}, scale "
-                            f"{clip.meta['scale_m_per_unit']:.4f} m/unit)")
+            # soft_wrap: a path is printed whole, never broken at the terminal's width
+            Console(soft_wrap=True).print(
+                f"wrote {out}: {clip.num_frames} frames at {clip.fps:g} fps "
+                f"(map {clip.meta['name_map']}, scale {clip.meta['scale_m_per_unit']:.4f} m/unit)")
 
     @app.command("export")
     def export_cmd(
@@ -102,7 +103,7 @@ def register(app: typer.Typer, *, bench_app: typer.Typer, eval_app: typer.Typer)
         else:
             written = export_clip(clip, fmt, out, names=names.value, fps=fps, width=width,
                                   height=height, max_frames=max_frames)
-        Console().print(f"wrote {written}")
+        Console(soft_wrap=True).print(f"wrote {written}")
 
     @eval_app.command("plausibility")
     def plausibility_cmd(
