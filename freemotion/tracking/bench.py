@@ -27,6 +27,7 @@ import numpy as np
 from freemotion.motion.clip import Clip
 from freemotion.paths import cmu_dir
 from freemotion.physics.scene import Scene
+from freemotion.tracking.base import Tracker
 from freemotion.tracking.reference import Reference
 from freemotion.tracking.synthetic import SYNTHETIC_CLIPS
 
@@ -138,13 +139,32 @@ def posture_summary(rows: list[dict]) -> dict:
             "bounds": asdict(POSTURE_BOUNDS)}
 
 
+def measure_run(tracker: Tracker, clip: Clip, scene: Scene) -> dict:
+    """Track ``clip`` in ``scene`` once: one benchmark row (JSON-ready). ``success`` is tracked
+    to the end and within the posture bounds; MPJPE, the :data:`POSTURE_KEYS`, the tracker's
+    reason, motion and reference seconds, wall seconds, and wall and CPU seconds (this process's
+    threads) per second of motion."""
+    from freemotion.tracking.metrics import measure_tracking
+
+    cpu0 = time.process_time()
+    res = tracker.track(clip, scene)
+    cpu = time.process_time() - cpu0
+    m = measure_tracking(clip, res.clip).to_dict()
+    return {"scene": scene.type, "success": bool(res.success and m["success"]),
+            "mpjpe_mm": m["mpjpe_mm"], "mpjpe_local_mm": m["mpjpe_local_mm"],
+            "accel_error": m["accel_error"], "failed_frame": m["failed_frame"],
+            "frames": clip.num_frames, **{k: m[k] for k in POSTURE_KEYS},
+            "reason": res.reason, "motion_s": res.motion_s, "reference_s": clip.duration,
+            "wall_s": res.wall_s, "wall_s_per_motion_s": res.wall_s_per_motion_s,
+            "cpu_s_per_motion_s": cpu / max(res.motion_s, 1e-9)}
+
+
 def bench_tracking(tracker_name: str = "sampling", clips: list[str] | None = None,
                    max_seconds: float | None = None, progress: Callable[[str], None] | None = None,
                    **tracker_options: Any) -> dict:
     """Track every clip on flat ground (a CMU clip with a :func:`clip_scene` in its own scene);
     per-clip and overall success (tracked to the end and
     within the posture bounds), MPJPE, posture errors, speed."""
-    from freemotion.tracking.metrics import measure_tracking
     from freemotion.tracking.registry import make_tracker
 
     tracker = make_tracker(tracker_name, **tracker_options)
@@ -154,21 +174,9 @@ def bench_tracking(tracker_name: str = "sampling", clips: list[str] | None = Non
     for name, clip in refs.items():
         if progress:
             progress(name)
-        cpu0 = time.process_time()
         scene = (clip_scene(name.removeprefix("cmu:"), CMU_DIR) if name.startswith("cmu:")
                  else None) or Scene.flat()
-        res = tracker.track(clip, scene)
-        cpu = time.process_time() - cpu0
-        m = measure_tracking(clip, res.clip).to_dict()
-        rows.append({"clip": name, "scene": scene.type,
-                     "success": bool(res.success and m["success"]),
-                     "mpjpe_mm": m["mpjpe_mm"], "mpjpe_local_mm": m["mpjpe_local_mm"],
-                     "accel_error": m["accel_error"], "failed_frame": m["failed_frame"],
-                     **{k: m[k] for k in POSTURE_KEYS},
-                     "reason": res.reason, "motion_s": res.motion_s,
-                     "reference_s": clip.duration, "wall_s": res.wall_s,
-                     "wall_s_per_motion_s": res.wall_s_per_motion_s,
-                     "cpu_s_per_motion_s": cpu / max(res.motion_s, 1e-9)})
+        rows.append({"clip": name, **measure_run(tracker, clip, scene)})
     total_motion = sum(r["motion_s"] for r in rows)
     frames = [r["mpjpe_mm"] for r in rows]
     return {

@@ -23,6 +23,17 @@ _COLUMNS = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
             TimeElapsedColumn(), TimeRemainingColumn())
 
 
+def parse_options(text: str) -> dict:
+    """``--options``: tracker options as a JSON object (a usage error otherwise)."""
+    try:
+        opts = json.loads(text)
+    except json.JSONDecodeError as e:
+        raise typer.BadParameter(f"--options is not JSON: {e}") from None
+    if not isinstance(opts, dict):
+        raise typer.BadParameter("--options must be a JSON object of tracker options")
+    return opts
+
+
 class _StageBars:
     """Rich progress bars for :func:`~freemotion.tracking.run.track_to_folder`'s stages: a
     bar per stage, the finished one removed."""
@@ -115,12 +126,7 @@ def register(app: typer.Typer, *, bench_app: typer.Typer, eval_app: typer.Typer)
         from freemotion.tracking.registry import TrackerError
 
         names = [c.strip() for c in clips.split(",")] if clips else None
-        try:
-            opts = json.loads(options)
-        except json.JSONDecodeError as e:
-            raise typer.BadParameter(f"--options is not JSON: {e}") from None
-        if not isinstance(opts, dict):
-            raise typer.BadParameter("--options must be a JSON object of tracker options")
+        opts = parse_options(options)
         with Progress(console=err, transient=True) as prog:
             task = prog.add_task("tracking", total=None)
             try:

@@ -179,12 +179,39 @@ def test_bench_tracking_reports_posture_per_clip_and_overall():
     assert res["bounds"]["orientation_deg"] == MAX_ORIENTATION_ERROR_DEG
 
 
-def test_learned_bench_reports_posture_per_run_and_overall(tmp_path):
+def test_learned_bench_reports_posture_per_run_and_resumes_a_killed_run(tmp_path):
+    from freemotion.errors import InputError
     from freemotion.tracking.learned.bench import bench_tracking
 
-    res = bench_tracking("pd", cmu_dir=tmp_path, terrain=False)  # the 4 interpolated clips
-    assert len(res["runs"]) == 4
+    results = tmp_path / "runs.jsonl"
+    calls: list[str] = []
+    res = bench_tracking("pd", cmu_dir=tmp_path, terrain=False, results=results,
+                         progress=lambda done, total, run: calls.append(run))
+    assert len(res["runs"]) == 4  # the 4 interpolated clips
     for key in ("max_torso_error_deg", "max_head_offset_error_m", "contact_agreement"):
         assert key in res and key in res["by_scene"]["flat"], key
-        assert all(key in r for r in res["runs"])
+    for key in ("max_torso_error_deg", "contact_agreement", "cpu_s_per_motion_s",
+                "wall_s_per_motion_s"):
+        assert key in res and all(key in r for r in res["runs"]), key
     assert res["max_torso_error_deg"] == max(r["max_torso_error_deg"] for r in res["runs"])
+    assert res["cpu_s_per_motion_s"] > 0.0
+    assert calls[:4] == [f"{r['clip']} on flat" for r in res["runs"]]
+
+    # killed after two runs, in the middle of writing the third line
+    lines = results.read_text().splitlines()
+    assert len(lines) == 4
+    results.write_text("\n".join(lines[:2]) + "\n" + lines[2][:40])
+    calls.clear()
+    again = bench_tracking("pd", cmu_dir=tmp_path, terrain=False, results=results,
+                           progress=lambda done, total, run: calls.append(run))
+    assert [c for c in calls if c] == [f"{r['clip']} on flat" for r in res["runs"][2:]]
+    assert again["runs"][:2] == [json.loads(line) for line in lines[:2]]
+    assert [r["mpjpe_mm"] for r in again["runs"]] == pytest.approx(
+        [r["mpjpe_mm"] for r in res["runs"]])  # PD is deterministic
+    assert len(results.read_text().splitlines()) == 4  # one line per run, none cut short
+    calls.clear()
+    bench_tracking("pd", cmu_dir=tmp_path, terrain=False, results=results,
+                   progress=lambda done, total, run: calls.append(run))
+    assert [c for c in calls if c] == []  # all done: nothing runs again
+    with pytest.raises(InputError, match="holds runs of pd with options"):
+        bench_tracking("sampling", cmu_dir=tmp_path, terrain=False, results=results)

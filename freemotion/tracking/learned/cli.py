@@ -169,20 +169,38 @@ def register(app: typer.Typer, *, bench_app: typer.Typer, eval_app: typer.Typer)
         tracker: str = typer.Option("controlvae", help="Tracker to measure on the same runs: "
                                                        "controlvae, sampling or pd (side by "
                                                        "side)."),
+        options: str = typer.Option("{}", help="Tracker options as a JSON object, e.g. "
+                                               '\'{"seed": 1}\'.'),
+        results: Path | None = typer.Option(None, help="JSON-lines file: each run is "
+                                                        "appended as it ends; the runs "
+                                                        "already there are not run again."),
         as_json: bool = typer.Option(False, "--json", help="Print one JSON object."),
     ) -> None:
         """Success rate, MPJPE and speed of the controlvae tracker (or --tracker) on CMU
         and interpolated clips, with and without terrain."""
+        from freemotion.errors import InputError
         from freemotion.motion.io import ClipReadError
         from freemotion.tracking.base import TrackerError
+        from freemotion.tracking.cli import parse_options
         from freemotion.tracking.learned.bench import bench_tracking
         from freemotion.tracking.learned.checkpoint import TrackingCheckpointError
 
-        try:
-            res = bench_tracking(tracker, policy=policy, cmu_dir=cmu, terrain=terrain,
-                                 max_clips=max_clips)
-        except (TrackingCheckpointError, TrackerError, ClipReadError) as e:
-            _fail(str(e))
+        opts = parse_options(options)
+        console = Console(stderr=True, soft_wrap=True)
+        with Progress(TextColumn("{task.description}"), BarColumn(),
+                      TextColumn("{task.completed}/{task.total} runs"), TimeElapsedColumn(),
+                      console=console, transient=True) as bar:
+            job = bar.add_task(f"bench {tracker}", total=None)
+
+            def show(done: int, total: int, run: str) -> None:
+                bar.update(job, completed=done, total=total, description=f"{tracker}: {run}")
+
+            try:
+                res = bench_tracking(tracker, policy=policy, cmu_dir=cmu, terrain=terrain,
+                                     max_clips=max_clips, tracker_options=opts,
+                                     results=results, progress=show)
+            except (TrackingCheckpointError, TrackerError, ClipReadError, InputError) as e:
+                _fail(str(e))
         if as_json:
             typer.echo(json.dumps(res))
         else:
