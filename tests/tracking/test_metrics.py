@@ -215,3 +215,8 @@ def test_learned_bench_reports_posture_per_run_and_resumes_a_killed_run(tmp_path
     assert [c for c in calls if c] == []  # all done: nothing runs again
     with pytest.raises(InputError, match="holds runs of pd with options"):
         bench_tracking("sampling", cmu_dir=tmp_path, terrain=False, results=results)
+
+    one = bench_tracking("pd", cmu_dir=tmp_path, terrain=False, clips=["squat"])
+    assert [r["clip"] for r in one["runs"]] == ["squat"]
+    with pytest.raises(InputError, match="no bench clip named 02_99; the clips are standing"):
+        bench_tracking("pd", cmu_dir=tmp_path, terrain=False, clips=["squat", "02_99"])

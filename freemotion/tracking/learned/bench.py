@@ -30,19 +30,29 @@ from freemotion.physics.scene import Scene
 BENCH_SCENES = ("flat", "terrain", "stepping_stones")
 
 
-def bench_clips(cmu_dir: str | Path | None = None, max_clips: int | None = None) -> list:
-    """(source, clip) pairs: CMU clips from ``cmu_dir`` (if it exists) and the synthetic ones."""
+def bench_clips(cmu_dir: str | Path | None = None, max_clips: int | None = None,
+                names: list[str] | None = None) -> list:
+    """(source, clip) pairs: CMU clips from ``cmu_dir`` (if it exists) and the synthetic ones;
+    with ``names``, only those (CMU stems, synthetic names; an unknown name is an error)."""
+    from freemotion.errors import InputError
     from freemotion.motion.io import load_clip
     from freemotion.tracking.synthetic import SYNTHETIC_CLIPS
 
-    out = []
+    files = []
     if cmu_dir is not None and Path(cmu_dir).is_dir():
         files = sorted(Path(cmu_dir).glob("*.bvh"))[:max_clips]
-        out += [("cmu", load_clip(f)) for f in files]
+    if names is not None:
+        known = [f.stem for f in files] + list(SYNTHETIC_CLIPS)
+        unknown = sorted(set(names) - set(known))
+        if unknown:
+            raise InputError(f"no bench clip named {', '.join(unknown)}; the clips are "
+                             f"{', '.join(known)}")
+    out = [("cmu", load_clip(f)) for f in files if names is None or f.stem in names]
     for name, make in SYNTHETIC_CLIPS.items():
-        c = make()
-        c.meta["name"] = name
-        out.append(("interpolated", c))
+        if names is None or name in names:
+            c = make()
+            c.meta["name"] = name
+            out.append(("interpolated", c))
     return out
 
 
@@ -86,13 +96,15 @@ def _read_results(path: Path, config: dict) -> list[dict]:
 
 def bench_tracking(tracker: str = "controlvae", *, policy: str | Path | None = None,
                    cmu_dir: str | Path | None = None, terrain: bool = True,
-                   max_clips: int | None = None, tracker_options: dict | None = None,
+                   max_clips: int | None = None, clips: list[str] | None = None,
+                   tracker_options: dict | None = None,
                    results: str | Path | None = None,
                    progress: Callable[[int, int, str], None] | None = None) -> dict:
     """See the module docstring (``cmu_dir`` default: :func:`freemotion.paths.cmu_dir`).
 
-    ``tracker_options`` go to the registry (e.g. ``{"seed": 1}`` for the sampling tracker).
-    With ``results`` (a JSON-lines file) each run is appended as it finishes and the runs
+    ``clips`` keeps only the clips of these names (CMU stems, synthetic names); an unknown name
+    is an error. ``tracker_options`` go to the registry (e.g. ``{"seed": 1}`` for the sampling
+    tracker). With ``results`` (a JSON-lines file) each run is appended as it finishes and the runs
     already there are not run again, so a killed benchmark resumes. ``progress(done, total,
     run)`` is called before each run. Top-level keys: ``success_rate``, ``mpjpe_mm``,
     ``max_pelvis_error_deg``, ``max_torso_error_deg``, ``max_head_offset_error_m``,
@@ -109,7 +121,7 @@ def bench_tracking(tracker: str = "controlvae", *, policy: str | Path | None = N
     scenes = [Scene.parse(s) for s in (BENCH_SCENES if terrain else BENCH_SCENES[:1])]
     cmu = cmu_dir if cmu_dir is not None else shared_cmu_dir()
     plan = []
-    for source, clip in bench_clips(cmu, max_clips):
+    for source, clip in bench_clips(cmu, max_clips, clips):
         # A clip recorded in a world (a chair) runs in that world only.
         own = clip_scene(clip.meta.get("name", ""), cmu) if source == "cmu" else None
         plan += [(source, clip, sc) for sc in ([own] if own is not None else scenes)]

@@ -166,6 +166,8 @@ def register(app: typer.Typer, *, bench_app: typer.Typer, eval_app: typer.Typer)
         terrain: bool = typer.Option(True, "--terrain/--flat-only",
                                      help="Also run every clip on rough terrain and stones."),
         max_clips: int | None = typer.Option(None, help="Use at most this many CMU clips."),
+        clips: str | None = typer.Option(None, help="Only these clips (comma-separated CMU "
+                                                       "stems like 131_01, synthetic names)."),
         tracker: str = typer.Option("controlvae", help="Tracker to measure on the same runs: "
                                                        "controlvae, sampling or pd (side by "
                                                        "side)."),
@@ -198,6 +200,8 @@ def register(app: typer.Typer, *, bench_app: typer.Typer, eval_app: typer.Typer)
             try:
                 res = bench_tracking(tracker, policy=policy, cmu_dir=cmu, terrain=terrain,
                                      max_clips=max_clips, tracker_options=opts,
+                                     clips=[c.strip() for c in clips.split(",")] if clips
+                                     else None,
                                      results=results, progress=show)
             except (TrackingCheckpointError, TrackerError, ClipReadError, InputError) as e:
                 _fail(str(e))
