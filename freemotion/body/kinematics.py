@@ -104,8 +104,8 @@ class KinematicModel:
             self.set_pose(pose)
         m, d = self.model, self.data
         body = self.layout.body_ids[self.skeleton.index[joint]]
-        collides = (m.geom_contype != 0) | (m.geom_conaffinity != 0)
-        geoms = np.flatnonzero((m.geom_bodyid == body) & collides)
+        geoms = colliding_geoms(m)
+        geoms = geoms[m.geom_bodyid[geoms] == body]
         if len(geoms) == 0:
             raise ValueError(f"the body of joint {joint!r} has no colliding geom")
         p = np.asarray(point, dtype=float)
@@ -118,29 +118,40 @@ class KinematicModel:
         return np.stack([self.joint_positions(p) for p in poses])
 
 
-def lowest_geom_point(model: mujoco.MjModel, data: mujoco.MjData,
-                      geom_ids: np.ndarray | None = None) -> float:
-    """Lowest world z over the given geoms (default: every colliding geom of a body other than
-    the world), exact for spheres, capsules, boxes and ellipsoids' bounding boxes."""
-    if geom_ids is None:
-        collides = (model.geom_contype != 0) | (model.geom_conaffinity != 0)
-        geom_ids = np.flatnonzero((model.geom_bodyid > 0) & collides)
-    low = np.inf
-    for g in geom_ids:
+def colliding_geoms(model: mujoco.MjModel) -> np.ndarray:
+    """Ids of the geoms that collide (``contype`` or ``conaffinity`` set) on bodies other than
+    the world."""
+    collides = (model.geom_contype != 0) | (model.geom_conaffinity != 0)
+    return np.flatnonzero((model.geom_bodyid > 0) & collides)
+
+
+def geom_lowest_z(model: mujoco.MjModel, data: mujoco.MjData,
+                  geom_ids: np.ndarray) -> np.ndarray:
+    """(G,) lowest world z (m) of each geom at ``data``'s kinematics: exact for spheres,
+    capsules and boxes, an ellipsoid's bounding box, other types' bounding sphere."""
+    z = np.empty(len(geom_ids))
+    for i, g in enumerate(geom_ids):
         t = int(model.geom_type[g])
         size = model.geom_size[g]
         pos = data.geom_xpos[g]
         mat = data.geom_xmat[g].reshape(3, 3)
         if t == int(mujoco.mjtGeom.mjGEOM_SPHERE):
-            z = pos[2] - size[0]
+            z[i] = pos[2] - size[0]
         elif t == int(mujoco.mjtGeom.mjGEOM_CAPSULE):
-            z = pos[2] - abs(mat[2, 2]) * size[1] - size[0]
+            z[i] = pos[2] - abs(mat[2, 2]) * size[1] - size[0]
         elif t in (int(mujoco.mjtGeom.mjGEOM_BOX), int(mujoco.mjtGeom.mjGEOM_ELLIPSOID)):
-            z = pos[2] - float(np.abs(mat[2, :]) @ size[:3])
+            z[i] = pos[2] - float(np.abs(mat[2, :]) @ size[:3])
         else:
-            z = pos[2] - model.geom_rbound[g]
-        low = min(low, z)
-    return float(low)
+            z[i] = pos[2] - model.geom_rbound[g]
+    return z
+
+
+def lowest_geom_point(model: mujoco.MjModel, data: mujoco.MjData,
+                      geom_ids: np.ndarray | None = None) -> float:
+    """Lowest world z (m) over the given geoms (default: :func:`colliding_geoms`), as
+    :func:`geom_lowest_z` gives it per geom."""
+    ids = colliding_geoms(model) if geom_ids is None else geom_ids
+    return float(geom_lowest_z(model, data, ids).min(initial=np.inf))
 
 
 def point_geom_distance(point: np.ndarray, geom_type: int, size: np.ndarray, pos: np.ndarray,

@@ -47,12 +47,11 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
-import mujoco
 import numpy as np
 from scipy.spatial.transform import Rotation
 
 from freemotion.body.ik import PositionIK, Target, hinges_of
-from freemotion.body.kinematics import KinematicModel
+from freemotion.body.kinematics import KinematicModel, colliding_geoms, geom_lowest_z
 from freemotion.body.pose import HINGE_HI, HINGE_LO, Pose
 from freemotion.body.skeleton import SKELETON
 from freemotion.motion.clip import Clip, shared_kinematics
@@ -176,8 +175,7 @@ class _Geometry:
 
     def __init__(self, km: KinematicModel):
         m = km.model
-        collides = (m.geom_contype != 0) | (m.geom_conaffinity != 0)
-        self.geoms = np.flatnonzero((m.geom_bodyid > 0) & collides)
+        self.geoms = colliding_geoms(m)
         body_of = {int(km.layout.body_ids[SKELETON.index[n]]): n for n in SKELETON.names}
         names = [body_of.get(int(m.geom_bodyid[g]), "") for g in self.geoms]
         self.of_effector = {e.joint: np.array([n in e.bodies for n in names]) for e in EFFECTORS}
@@ -187,21 +185,8 @@ class _Geometry:
         """(G,) lowest z and (G, 2) x, y of each geom for ``pose``."""
         km = self.km
         km.set_pose(pose)
-        m, d = km.model, km.data
-        z = np.empty(len(self.geoms))
-        for i, g in enumerate(self.geoms):
-            t = int(m.geom_type[g])
-            size = m.geom_size[g]
-            mat = d.geom_xmat[g].reshape(3, 3)
-            if t == int(mujoco.mjtGeom.mjGEOM_SPHERE):
-                z[i] = d.geom_xpos[g][2] - size[0]
-            elif t == int(mujoco.mjtGeom.mjGEOM_CAPSULE):
-                z[i] = d.geom_xpos[g][2] - abs(mat[2, 2]) * size[1] - size[0]
-            elif t in (int(mujoco.mjtGeom.mjGEOM_BOX), int(mujoco.mjtGeom.mjGEOM_ELLIPSOID)):
-                z[i] = d.geom_xpos[g][2] - float(np.abs(mat[2, :]) @ size[:3])
-            else:
-                z[i] = d.geom_xpos[g][2] - m.geom_rbound[g]
-        return z, d.geom_xpos[self.geoms, :2].copy()
+        z = geom_lowest_z(km.model, km.data, self.geoms)
+        return z, km.data.geom_xpos[self.geoms, :2].copy()
 
     def clearance(self, pose: Pose, surface: Surface) -> np.ndarray:
         """(G,) height of each geom's lowest point above the surface under it (m); +inf where
