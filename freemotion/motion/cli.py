@@ -60,8 +60,11 @@ def register(app: typer.Typer, *, bench_app: typer.Typer, eval_app: typer.Typer)
         from freemotion.motion.io import import_bvh
 
         drop = {FirstFrame.auto: None, FirstFrame.drop: True, FirstFrame.keep: False}
-        clip = import_bvh(file, scale=scale, up=up.value, fps=fps, keep_global=keep_global,
-                          name_map=name_map, drop_tpose=drop[first_frame], fit_feet=fit_feet)
+        # the feet's fit takes seconds on a long capture (IK per planted frame)
+        with Console(stderr=True, soft_wrap=True).status(f"importing {file.name}"):
+            clip = import_bvh(file, scale=scale, up=up.value, fps=fps, keep_global=keep_global,
+                              name_map=name_map, drop_tpose=drop[first_frame],
+                              fit_feet=fit_feet)
         clip.save(out)
         summary = {"out": str(out), "frames": clip.num_frames, "fps": clip.fps,
                    "duration_s": clip.duration, **clip.meta}
