@@ -134,6 +134,10 @@ class SamplingConfig:
     boost_samples: int | None = None  # samples per iteration in those windows (None:
     #                                    twice ``samples``; 0: ``samples``)
     boost_flight: float = 0.0  # s: only flight phases at least this long trigger a boost
+    accept_error: float = 0.0  # m: a boosted window first draws ``samples`` plans alone and
+    #                            keeps the best if its predicted mean body error stays within
+    #                            this over the horizon … (0: off, the boost always runs)
+    accept_rot_deg: float = 8.0  # … and its pelvis within this angle of the reference's
     feedforward: float = 1.0  # scale of the inverse-dynamics target offsets (0: off, 1: full)
     per_step: bool = False  # PD targets follow the reference at every simulation step (else held
     #                          per window at the window's end)
@@ -199,6 +203,7 @@ class SamplingTracker:
         finally:
             planner.close()
         result.info["rollout_steps"] = planner.rollout_steps
+        result.info["boosts_accepted_early"] = planner.accepted
         return result
 
 
@@ -246,6 +251,8 @@ class _Planner:
             self.step_targets = ref.angles[ahead] + (self.offsets if self.offsets is not None
                                                      else 0.0)
         self.rollout_steps = 0
+        self.accepted = 0  # boosted windows whose plain draw was good enough (accept_error)
+        self.worst_error = self.worst_rot = np.zeros(0)
         # Backtracking: the warm start each window began with, the effort level per window.
         self.ground = ~flight
         self.rewind_windows = max(1, int(round(cfg.rewind_s / (ref.n_sub * ref.dt))))
@@ -320,6 +327,10 @@ class _Planner:
         # samples (docs/tracking.md, bench/results/2026-12-23-tracking-cost.md).
         K_refine = (K if cfg.refine_samples is None
                     else max(3, int(round(cfg.refine_samples * scale))))
+        # An adaptive boost: the plain draw first; the rest only when its best plan is not good
+        # enough (SamplingConfig.accept_error).
+        first = (cfg.samples * 2 ** level if boost and cfg.accept_error > 0 and K > cfg.samples
+                 else K)
         for it in range(n_it):
             if it == 1:
                 K = K_refine
@@ -329,7 +340,18 @@ class _Planner:
             res = nominal[None] + np.einsum("wk,bkij->bwij", self.interp[W], knots)
             if it == 0:
                 res[1] = 0.0  # the plain reference (and feed-forward) plan
-            cost = self._rollout_cost(base[None], res, window)
+            if it == 0 and first < K:
+                cost = self._rollout_cost(base[None], res[:first], window)
+                b = int(np.argmin(cost))
+                if (self.worst_error[b] <= cfg.accept_error
+                        and self.worst_rot[b] <= np.radians(cfg.accept_rot_deg)):
+                    best_cost, best_res = float(cost[b]), res[b]
+                    self.accepted += 1
+                    break
+                cost = np.concatenate([cost, self._rollout_cost(base[None], res[first:],
+                                                                window)])
+            else:
+                cost = self._rollout_cost(base[None], res, window)
             order = np.argsort(cost)
             if cost[order[0]] < best_cost:
                 best_cost, best_res = float(cost[order[0]]), res[order[0]]
@@ -409,6 +431,9 @@ class _Planner:
             h = self.head
             off = (pos[:, :, h, :2] - pos[:, :, 0, :2]) - (rpos[:, :, h, :2] - rpos[:, :, 0, :2])
             c = c + wts.head * np.linalg.norm(off, axis=-1)
+        # per plan, the worst predicted mean body error (m) and pelvis angle (rad) over the
+        # horizon, for the adaptive boost's test
+        self.worst_error, self.worst_rot = d_world.max(axis=1), drot.max(axis=1)
         total = c.mean(axis=1)
         return np.where(np.isfinite(total), total, np.inf)
 

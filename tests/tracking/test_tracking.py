@@ -250,3 +250,24 @@ def test_torso_cost_sees_the_whole_orientation_of_the_upper_chest():
         moved = chest + rot.apply(pos - chest)
         assert np.degrees(frame_angle(moved, pos, joints)) == pytest.approx(deg, abs=1e-6)
     assert frame_angle(pos + 0.3, pos, joints) == pytest.approx(0.0, abs=1e-6)  # no position
+
+
+def test_an_adaptive_boost_keeps_a_good_plain_draw_and_otherwise_searches_as_before(clip):
+    # boost_error 0: every window is boosted: 16 samples (twice the plain 8), then one more
+    # CEM iteration of 8 (refine_samples 4, scaled as the first draw is)
+    part = clip.slice(0, 8)
+    opts = {"samples": 8, "refine_samples": 4, "iterations": 1, "boost_iterations": 1,
+            "boost_error": 0.0, "horizon": 0.2, "threads": 1, "seed": 0}
+    always = make_tracker("sampling", **opts).track(part, Scene.flat())
+    # a test no plan passes: the whole boost runs in every window, as without the test
+    never = make_tracker("sampling", accept_error=1e-9, **opts).track(part, Scene.flat())
+    assert never.info["boosts_accepted_early"] == 0
+    assert np.array_equal(never.clip.root_pos, always.clip.root_pos)
+    assert np.array_equal(never.clip.angles, always.clip.angles)
+    assert never.info["rollout_steps"] == always.info["rollout_steps"]
+    # a test every plan passes: each window keeps its plain draw of 8, a third of 16 + 8
+    kept = make_tracker("sampling", accept_error=10.0, accept_rot_deg=180.0, **opts).track(
+        part, Scene.flat())
+    assert kept.info["boosts_accepted_early"] > 0
+    assert 3 * kept.info["rollout_steps"] == always.info["rollout_steps"]
+    assert not np.array_equal(kept.clip.angles, always.clip.angles)
