@@ -137,7 +137,9 @@ class SamplingConfig:
     accept_error: float = 0.0  # m: a boosted window first draws ``samples`` plans alone and
     #                            keeps the best if its predicted mean body error stays within
     #                            this over the horizon … (0: off, the boost always runs)
-    accept_rot_deg: float = 8.0  # … and its pelvis within this angle of the reference's
+    accept_rot_deg: float = 8.0  # … and its pelvis within this angle of the reference's;
+    accept_samples: int = 0  # > 0: every window's first draw begins with this many plans
+    #                          under the same test (0: only boosted windows, with ``samples``)
     feedforward: float = 1.0  # scale of the inverse-dynamics target offsets (0: off, 1: full)
     per_step: bool = False  # PD targets follow the reference at every simulation step (else held
     #                          per window at the window's end)
@@ -180,12 +182,13 @@ class SamplingTracker:
                 or cfg.rewinds < 0 or cfg.rewind_s <= 0 or cfg.rewind_levels < 0
                 or cfg.iterations < 1 or cfg.elites < 1 or cfg.boost_iterations < 0
                 or cfg.boost_count < 3
-                or (cfg.refine_samples is not None and cfg.refine_samples < 3)):
+                or (cfg.refine_samples is not None and cfg.refine_samples < 3)
+                or cfg.accept_error < 0 or 0 < cfg.accept_samples < 3):
             raise TrackerError(f"bad sampling config {cfg}: need samples >= 3, knots >= 1, "
                              "horizon > 0, noise >= 0, iterations >= 1, elites >= 1, "
                              "boost_iterations >= 0, boost_samples None, 0 or >= 3, "
                              "refine_samples None or >= 3, rewinds >= 0, rewind_s > 0, "
-                             "rewind_levels >= 0")
+                             "rewind_levels >= 0, accept_error >= 0, accept_samples 0 or >= 3")
         self.config = cfg
         self.stop_on_failure = stop_on_failure
 
@@ -203,7 +206,7 @@ class SamplingTracker:
         finally:
             planner.close()
         result.info["rollout_steps"] = planner.rollout_steps
-        result.info["boosts_accepted_early"] = planner.accepted
+        result.info["windows_accepted_early"] = planner.accepted
         return result
 
 
@@ -251,7 +254,7 @@ class _Planner:
             self.step_targets = ref.angles[ahead] + (self.offsets if self.offsets is not None
                                                      else 0.0)
         self.rollout_steps = 0
-        self.accepted = 0  # boosted windows whose plain draw was good enough (accept_error)
+        self.accepted = 0  # windows whose first plans passed the test (accept_error)
         self.worst_error = self.worst_rot = np.zeros(0)
         # Backtracking: the warm start each window began with, the effort level per window.
         self.ground = ~flight
@@ -329,8 +332,11 @@ class _Planner:
                     else max(3, int(round(cfg.refine_samples * scale))))
         # An adaptive boost: the plain draw first; the rest only when its best plan is not good
         # enough (SamplingConfig.accept_error).
-        first = (cfg.samples * 2 ** level if boost and cfg.accept_error > 0 and K > cfg.samples
-                 else K)
+        first = K
+        if cfg.accept_error > 0 and cfg.accept_samples > 0:
+            first = min(K, cfg.accept_samples * 2 ** level)
+        elif cfg.accept_error > 0 and boost:
+            first = min(K, cfg.samples * 2 ** level)
         for it in range(n_it):
             if it == 1:
                 K = K_refine

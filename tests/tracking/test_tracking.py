@@ -261,13 +261,29 @@ def test_an_adaptive_boost_keeps_a_good_plain_draw_and_otherwise_searches_as_bef
     always = make_tracker("sampling", **opts).track(part, Scene.flat())
     # a test no plan passes: the whole boost runs in every window, as without the test
     never = make_tracker("sampling", accept_error=1e-9, **opts).track(part, Scene.flat())
-    assert never.info["boosts_accepted_early"] == 0
+    assert never.info["windows_accepted_early"] == 0
     assert np.array_equal(never.clip.root_pos, always.clip.root_pos)
     assert np.array_equal(never.clip.angles, always.clip.angles)
     assert never.info["rollout_steps"] == always.info["rollout_steps"]
     # a test every plan passes: each window keeps its plain draw of 8, a third of 16 + 8
     kept = make_tracker("sampling", accept_error=10.0, accept_rot_deg=180.0, **opts).track(
         part, Scene.flat())
-    assert kept.info["boosts_accepted_early"] > 0
+    assert kept.info["windows_accepted_early"] > 0
     assert 3 * kept.info["rollout_steps"] == always.info["rollout_steps"]
     assert not np.array_equal(kept.clip.angles, always.clip.angles)
+
+
+def test_early_acceptance_in_plain_windows_rolls_out_the_first_plans_alone(clip):
+    part = clip.slice(0, 6)
+    opts = {"samples": 8, "iterations": 1, "boost_iterations": 0, "boost_samples": 0,
+            "horizon": 0.2, "threads": 1, "seed": 0}
+    plain = make_tracker("sampling", **opts).track(part, Scene.flat())
+    strict = make_tracker("sampling", accept_error=1e-9, accept_samples=4, **opts).track(
+        part, Scene.flat())
+    assert strict.info["windows_accepted_early"] == 0
+    assert np.array_equal(strict.clip.angles, plain.clip.angles)
+    easy = make_tracker("sampling", accept_error=10.0, accept_rot_deg=180.0, accept_samples=4,
+                        **opts).track(part, Scene.flat())
+    assert 2 * easy.info["rollout_steps"] == plain.info["rollout_steps"]
+    with pytest.raises(TrackerError, match="accept_samples 0 or >= 3"):
+        make_tracker("sampling", accept_samples=2)
