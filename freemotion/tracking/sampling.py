@@ -134,12 +134,13 @@ class SamplingConfig:
     boost_samples: int | None = None  # samples per iteration in those windows (None:
     #                                    twice ``samples``; 0: ``samples``)
     boost_flight: float = 0.0  # s: only flight phases at least this long trigger a boost
-    accept_error: float = 0.0  # m: a boosted window first draws ``samples`` plans alone and
-    #                            keeps the best if its predicted mean body error stays within
-    #                            this over the horizon … (0: off, the boost always runs)
-    accept_rot_deg: float = 8.0  # … and its pelvis within this angle of the reference's;
-    accept_samples: int = 0  # > 0: every window's first draw begins with this many plans
-    #                          under the same test (0: only boosted windows, with ``samples``)
+    accept_samples: int = 0  # early acceptance (0: off): a plain window first rolls out this
+    #                          many plans and keeps the best if its predicted mean body error
+    #                          stays within ``accept_error`` over the horizon …
+    accept_error: float = 0.05  # m
+    accept_rot_deg: float = 6.0  # … and its pelvis within this angle of the reference's
+    accept_boosts: bool = False  # boosted windows too: their plain ``samples`` first, the boost
+    #                              only when those fail the test
     feedforward: float = 1.0  # scale of the inverse-dynamics target offsets (0: off, 1: full)
     per_step: bool = False  # PD targets follow the reference at every simulation step (else held
     #                          per window at the window's end)
@@ -330,13 +331,13 @@ class _Planner:
         # samples (docs/tracking.md, bench/results/2026-12-23-tracking-cost.md).
         K_refine = (K if cfg.refine_samples is None
                     else max(3, int(round(cfg.refine_samples * scale))))
-        # An adaptive boost: the plain draw first; the rest only when its best plan is not good
-        # enough (SamplingConfig.accept_error).
+        # Early acceptance: the first plans alone, the rest of the draw (and the boost) only
+        # when their best is not good enough (SamplingConfig.accept_*).
         first = K
-        if cfg.accept_error > 0 and cfg.accept_samples > 0:
-            first = min(K, cfg.accept_samples * 2 ** level)
-        elif cfg.accept_error > 0 and boost:
+        if boost and cfg.accept_boosts:
             first = min(K, cfg.samples * 2 ** level)
+        elif not boost and cfg.accept_samples > 0:
+            first = min(K, cfg.accept_samples * 2 ** level)
         for it in range(n_it):
             if it == 1:
                 K = K_refine

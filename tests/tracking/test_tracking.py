@@ -260,13 +260,15 @@ def test_an_adaptive_boost_keeps_a_good_plain_draw_and_otherwise_searches_as_bef
             "boost_error": 0.0, "horizon": 0.2, "threads": 1, "seed": 0}
     always = make_tracker("sampling", **opts).track(part, Scene.flat())
     # a test no plan passes: the whole boost runs in every window, as without the test
-    never = make_tracker("sampling", accept_error=1e-9, **opts).track(part, Scene.flat())
+    never = make_tracker("sampling", accept_boosts=True, accept_error=1e-9, **opts).track(
+        part, Scene.flat())
     assert never.info["windows_accepted_early"] == 0
     assert np.array_equal(never.clip.root_pos, always.clip.root_pos)
     assert np.array_equal(never.clip.angles, always.clip.angles)
     assert never.info["rollout_steps"] == always.info["rollout_steps"]
     # a test every plan passes: each window keeps its plain draw of 8, a third of 16 + 8
-    kept = make_tracker("sampling", accept_error=10.0, accept_rot_deg=180.0, **opts).track(
+    kept = make_tracker("sampling", accept_boosts=True, accept_error=10.0, accept_rot_deg=180.0,
+                        **opts).track(
         part, Scene.flat())
     assert kept.info["windows_accepted_early"] > 0
     assert 3 * kept.info["rollout_steps"] == always.info["rollout_steps"]
