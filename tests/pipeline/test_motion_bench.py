@@ -68,3 +68,10 @@ def test_every_style_has_a_walk_and_a_run_row_and_unknown_rows_are_refused():
     assert len(names) == 18 + 2 * 8 and names["walk (old)"] == "walk, old"
     with pytest.raises(InputError, match="no catalogue row swim"):
         bench_catalogue(styles=False, only=("swim",))
+
+
+@pytest.mark.parametrize("motion", ["throw", "kick", "boxing"])
+def test_a_sports_motion_steps_with_a_lifted_foot_not_a_slide(motion):
+    # a foot that steps swings through the air: the toe does not glide along the ground
+    row = motion_row(fill(motion, "smooth", True))
+    assert row["skating_ratio"] <= 0.03 and row["penetration_mm"] <= 2.0

@@ -418,8 +418,12 @@ MOTIONS: tuple[Motion, ...] = (
         (Step(P("right", sh_r=-30, sh_out_r=70, elb_r=90, sh_l=60, spine_twist=-25, spine=-5),
               0.7, "The right arm winds up behind the head while the left arm points forward and "
                    "the torso turns to the right"),
+         # The stepping foot lifts on its way (a swing, not a slide along the ground)
+         Step(P("right", hip_l=35, knee_l=50, ankle_l=10, hip_r=-5, knee_r=10, sh_r=-30,
+                sh_out_r=70, elb_r=90, sh_l=55, spine_twist=-22), 0.2,
+              "The left knee lifts as the left foot swings forward, the arm still cocked"),
          Step(P("right", hip_l=22, knee_l=10, hip_r=-12, knee_r=10, sh_r=-30, sh_out_r=70,
-                elb_r=90, sh_l=50, spine_twist=-20), 0.35,
+                elb_r=90, sh_l=50, spine_twist=-20), 0.2,
               "The left foot steps forward with the throwing arm still cocked back"),
          Step(P("left", hip_l=15, knee_l=15, hip_r=-20, knee_r=15, ankle_r=-15, sh_r=130,
                 elb_r=15, sh_l=-10, spine_twist=20, spine=20), 0.2,
@@ -427,7 +431,10 @@ MOTIONS: tuple[Motion, ...] = (
          Step(P("left", hip_l=15, knee_l=20, hip_r=-20, knee_r=20, ankle_r=-15, sh_r=40,
                 elb_r=15, spine_twist=25, spine=30), 0.3,
               "The throwing arm follows through down across the body, torso bent forward"),
-         Step(P("left"), 0.7, "The humanoid recovers and stands upright")),),
+         Step(P("left", hip_l=10, knee_l=12, hip_r=25, knee_r=50, ankle_r=5, sh_r=10,
+                spine=12), 0.35,
+              "The right foot swings forward, its knee lifting, as the torso comes up"),
+         Step(P("left"), 0.4, "The humanoid recovers and stands upright")),),
         "wind up, step, overhand throw, follow through"),
     # Sports synonyms (kicking sports): explicit, see docs/tasks.md.
     Motion("kick", r"kick|taekwondo|football|soccer", (
