@@ -138,7 +138,8 @@ class SamplingConfig:
     #                          many plans and keeps the best if its predicted mean body error
     #                          stays within ``accept_error`` over the horizon …
     accept_error: float = 0.05  # m
-    accept_rot_deg: float = 6.0  # … and its pelvis within this angle of the reference's
+    accept_rot_deg: float = 6.0  # … its pelvis and torso within this angle of the reference's
+    accept_head_m: float = 0.03  # … and the head's offset from the pelvis within this of it
     accept_boosts: bool = False  # boosted windows too: their plain ``samples`` first, the boost
     #                              only when those fail the test
     feedforward: float = 1.0  # scale of the inverse-dynamics target offsets (0: off, 1: full)
@@ -256,7 +257,7 @@ class _Planner:
                                                      else 0.0)
         self.rollout_steps = 0
         self.accepted = 0  # windows whose first plans passed the test (accept_error)
-        self.worst_error = self.worst_rot = np.zeros(0)
+        self.worst_error = self.worst_rot = self.worst_head = np.zeros(0)
         # Backtracking: the warm start each window began with, the effort level per window.
         self.ground = ~flight
         self.rewind_windows = max(1, int(round(cfg.rewind_s / (ref.n_sub * ref.dt))))
@@ -351,7 +352,8 @@ class _Planner:
                 cost = self._rollout_cost(base[None], res[:first], window)
                 b = int(np.argmin(cost))
                 if (self.worst_error[b] <= cfg.accept_error
-                        and self.worst_rot[b] <= np.radians(cfg.accept_rot_deg)):
+                        and self.worst_rot[b] <= np.radians(cfg.accept_rot_deg)
+                        and self.worst_head[b] <= cfg.accept_head_m):
                     best_cost, best_res = float(cost[b]), res[b]
                     self.accepted += 1
                     break
@@ -431,15 +433,20 @@ class _Planner:
              + wts.body_pos * d_world + wts.body_local * d_local + wts.root_pos * err[:, :, 0]
              + wts.root_height * dh + wts.root_rot * drot + wts.joints * dj + wts.root_vel * dv
              + wts.feet * err[:, :, self.feet].mean(-1) + wts.fall * (d_world > 0.35))
-        if wts.torso:
-            c = c + wts.torso * frames_angle(body_frames(pos, self.torso_frame),
-                                             self.ref_torso[steps][None])
-        if wts.head:
+        accepting = self.cfg.accept_samples > 0 or self.cfg.accept_boosts
+        if wts.torso or accepting:
+            torso = frames_angle(body_frames(pos, self.torso_frame), self.ref_torso[steps][None])
+            c = c + wts.torso * torso
+            drot = np.maximum(drot, torso)
+        if wts.head or accepting:
             h = self.head
             off = (pos[:, :, h, :2] - pos[:, :, 0, :2]) - (rpos[:, :, h, :2] - rpos[:, :, 0, :2])
-            c = c + wts.head * np.linalg.norm(off, axis=-1)
-        # per plan, the worst predicted mean body error (m) and pelvis angle (rad) over the
-        # horizon, for the adaptive boost's test
+            head = np.linalg.norm(off, axis=-1)
+            c = c + wts.head * head
+            self.worst_head = head.max(axis=1)
+        # per plan, the worst predicted mean body error (m), pelvis or torso angle (rad) and
+        # head offset (m) over the horizon, for early acceptance's test: what the posture
+        # bounds measure
         self.worst_error, self.worst_rot = d_world.max(axis=1), drot.max(axis=1)
         total = c.mean(axis=1)
         return np.where(np.isfinite(total), total, np.inf)
