@@ -257,7 +257,11 @@ class _Planner:
                                                      else 0.0)
         self.rollout_steps = 0
         self.accepted = 0  # windows whose first plans passed the test (accept_error)
-        self.worst_error = self.worst_rot = self.worst_head = np.zeros(0)
+        self.accepting = cfg.accept_samples > 0 or cfg.accept_boosts
+        #: early acceptance's limits on a plan's worst body error (m), pelvis or torso angle
+        #: (rad) and head offset (m) over the horizon
+        self.accept_limits = np.array([cfg.accept_error, np.radians(cfg.accept_rot_deg),
+                                       cfg.accept_head_m])
         # Backtracking: the warm start each window began with, the effort level per window.
         self.ground = ~flight
         self.rewind_windows = max(1, int(round(cfg.rewind_s / (ref.n_sub * ref.dt))))
@@ -349,18 +353,16 @@ class _Planner:
             if it == 0:
                 res[1] = 0.0  # the plain reference (and feed-forward) plan
             if it == 0 and first < K:
-                cost = self._rollout_cost(base[None], res[:first], window)
+                cost, worst = self._rollout_cost(base[None], res[:first], window)
                 b = int(np.argmin(cost))
-                if (self.worst_error[b] <= cfg.accept_error
-                        and self.worst_rot[b] <= np.radians(cfg.accept_rot_deg)
-                        and self.worst_head[b] <= cfg.accept_head_m):
+                if worst is not None and bool(np.all(worst[b] <= self.accept_limits)):
                     best_cost, best_res = float(cost[b]), res[b]
                     self.accepted += 1
                     break
                 cost = np.concatenate([cost, self._rollout_cost(base[None], res[first:],
-                                                                window)])
+                                                                window)[0]])
             else:
-                cost = self._rollout_cost(base[None], res, window)
+                cost = self._rollout_cost(base[None], res, window)[0]
             order = np.argsort(cost)
             if cost[order[0]] < best_cost:
                 best_cost, best_res = float(cost[order[0]]), res[order[0]]
@@ -390,8 +392,10 @@ class _Planner:
         flight = self.flight is not None and bool(self.flight[s:s + self.n_steps].any())
         return err > cfg.boost_error or flight
 
-    def _rollout_cost(self, base: np.ndarray, res: np.ndarray, window: int) -> np.ndarray:
-        """Cost of plans ``base`` (1, W or S, 23, 3) + ``res`` (K, W, 23, 3)."""
+    def _rollout_cost(self, base: np.ndarray, res: np.ndarray, window: int
+                      ) -> tuple[np.ndarray, np.ndarray | None]:
+        """Cost of plans ``base`` (1, W or S, 23, 3) + ``res`` (K, W, 23, 3), and what early
+        acceptance tests (:meth:`_cost`)."""
         ref, m = self.ref, self.model
         K, W = res.shape[:2]
         if base.shape[1] == W:
@@ -406,7 +410,11 @@ class _Planner:
         self.rollout_steps += K * ctrl.shape[1]
         return self._cost(state, sens, window * ref.n_sub)
 
-    def _cost(self, state: np.ndarray, sens: np.ndarray, step0: int) -> np.ndarray:
+    def _cost(self, state: np.ndarray, sens: np.ndarray, step0: int
+              ) -> tuple[np.ndarray, np.ndarray | None]:
+        """(K,) mean tracking cost per plan over the horizon, and with early acceptance on the
+        (K, 3) worst body error (m), pelvis or torso angle (rad) and head offset (m) over the
+        horizon, what the posture bounds measure (else None)."""
         ref, wts, m = self.ref, self.cfg.weights, self.model
         S = state.shape[1]
         steps = np.minimum(step0 + 1 + np.arange(S), len(ref.qpos) - 1)
@@ -433,23 +441,23 @@ class _Planner:
              + wts.body_pos * d_world + wts.body_local * d_local + wts.root_pos * err[:, :, 0]
              + wts.root_height * dh + wts.root_rot * drot + wts.joints * dj + wts.root_vel * dv
              + wts.feet * err[:, :, self.feet].mean(-1) + wts.fall * (d_world > 0.35))
-        accepting = self.cfg.accept_samples > 0 or self.cfg.accept_boosts
-        if wts.torso or accepting:
+        torso = head = None
+        if wts.torso or self.accepting:
             torso = frames_angle(body_frames(pos, self.torso_frame), self.ref_torso[steps][None])
-            c = c + wts.torso * torso
-            drot = np.maximum(drot, torso)
-        if wts.head or accepting:
+            if wts.torso:
+                c = c + wts.torso * torso
+        if wts.head or self.accepting:
             h = self.head
             off = (pos[:, :, h, :2] - pos[:, :, 0, :2]) - (rpos[:, :, h, :2] - rpos[:, :, 0, :2])
             head = np.linalg.norm(off, axis=-1)
-            c = c + wts.head * head
-            self.worst_head = head.max(axis=1)
-        # per plan, the worst predicted mean body error (m), pelvis or torso angle (rad) and
-        # head offset (m) over the horizon, for early acceptance's test: what the posture
-        # bounds measure
-        self.worst_error, self.worst_rot = d_world.max(axis=1), drot.max(axis=1)
+            if wts.head:
+                c = c + wts.head * head
         total = c.mean(axis=1)
-        return np.where(np.isfinite(total), total, np.inf)
+        worst = None
+        if self.accepting and torso is not None and head is not None:
+            worst = np.stack([d_world.max(axis=1), np.maximum(drot, torso).max(axis=1),
+                              head.max(axis=1)], axis=1)
+        return np.where(np.isfinite(total), total, np.inf), worst
 
 
 def body_frames(pos: np.ndarray, joints: tuple[int, ...]) -> np.ndarray:
