@@ -105,13 +105,17 @@ def task_text(scene: Scene) -> str:
     """The designer's task text: the stones' top centres in the agent frame, in order."""
     tops = [c for k, c in sorted(scene.targets.items(), key=lambda kv: int(kv[0][5:]))
             if k.startswith("stone") and k != "stone0"]
-    size = scene.resolved_params()["stone_size"]
+    params = scene.resolved_params()
+    size, start = params["stone_size"], params["start_size"]
     listed = ", ".join(f"stone {i + 1} at [" + ", ".join(f"{v:.3f}" for v in mj_to_agent(c)) + "]"
                        for i, c in enumerate(tops))
     return ("Stepping stones: the humanoid stands on a start platform whose top is at y = 0; "
             "there is no floor between the stones. Step on every stone in order, one foot per "
             f"stone, and end with both feet on the last one. The stones are {size[0]:.2f} m long "
-            f"and {size[1]:.2f} m wide; their top centres are: {listed}.")
+            f"and {size[1]:.2f} m wide; their top centres are: {listed}. The start platform "
+            f"of {start[0]:.2f} m by {start[1]:.2f} m (along the walking direction by across) "
+            "is centred under the humanoid; a lower stone may lie partly under the stone or "
+            "platform before it.")
 
 
 def stepping_case(setting: Setting, d: float, run: int) -> Case:

@@ -255,26 +255,28 @@ def stepping_table(rows: list[dict], info: dict) -> tuple[dict, str]:
         return ", ".join("—" if v is None else f"{v:.2f}" for v in p)
 
     md = _header("Stepping stones", info, rows)
-    clip = "kinematic" if info.get("tracker") == "none" else "tracked"
+    # Without a tracker the evaluated clip is the kinematic one: one column, not two alike.
+    tracked = info.get("tracker") != "none"
+    clip = "tracked" if tracked else "kinematic"
+    beside = " and on the kinematic one" if tracked else ""
     md += ["Per setting: the largest d (m) that succeeded in all runs, and in at least one "
-           f"(success: every stone reached by a foot and no fall), on the {clip} clip and on "
-           "the kinematic one (within the d swept, which stops where every run fails on the "
-           f"{clip} clip).", "",
-           f"| Task parameter | ALLSTEPS (paper) | FreeMotion (paper) | Ours ({clip}) "
-           "| Ours (kinematic) |",
-           "| --- | --- | --- | --- | --- |"]
+           f"(success: every stone reached by a foot and no fall), on the {clip} clip{beside} "
+           f"(within the d swept, which stops where every run fails on the {clip} clip).", "",
+           f"| Task parameter | ALLSTEPS (paper) | FreeMotion (paper) | Ours ({clip}) |"
+           + (" Ours (kinematic) |" if tracked else ""),
+           "| --- | --- | --- | --- |" + (" --- |" if tracked else "")]
     group = None
     for s in SETTINGS:
         if s.key not in settings:
             continue
         if s.group != group:
-            md.append(f"| *{s.group}* | | | | |")
+            md.append(f"| *{s.group}* | | | |" + (" |" if tracked else ""))
             group = s.group
         v = settings[s.key]
         kin = v["kinematic"]
         md.append(f"| &nbsp;&nbsp;{s.label} | {pair(s.allsteps)} | {pair(s.paper)} | "
-                  f"{pair((v['max_d_all'], v['max_d_any']))} | "
-                  f"{pair((kin['max_d_all'], kin['max_d_any']))} |")
+                  f"{pair((v['max_d_all'], v['max_d_any']))} |"
+                  + (f" {pair((kin['max_d_all'], kin['max_d_any']))} |" if tracked else ""))
     md += ["", "## Successes per d", "", "| setting | " + "d: successes / runs |", "| --- | --- |"]
     for k, v in settings.items():
         md.append(f"| {k} | " + ", ".join(f"{d}: {x['successes']}/{x['runs']}"

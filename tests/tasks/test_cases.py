@@ -11,6 +11,8 @@ from freemotion.body.frames import agent_to_mj, mj_to_agent
 from freemotion.body.pose import Pose
 from freemotion.body.skeleton import SKELETON
 from freemotion.motion.clip import Clip
+from freemotion.motion.contacts import airborne_keyframes, clean_contacts
+from freemotion.motion.interpolate import interpolate_keyframes
 from freemotion.physics.scene import Scene
 from freemotion.tasks.cases import TaskError, select
 from freemotion.tasks.hsi import (
@@ -104,16 +106,38 @@ def test_stepping_cases_follow_the_settings_and_the_builtin_steps_on_every_stone
     single = next(s for s in SETTINGS if s.key == "single_theta50")
     steps = single.steps(0.6)
     assert [th for _, th, _ in steps] == [0, 0, 50, 0, 0]
-    for key in ("flat_phi20", "continuous_theta-50", "spiral_theta30"):
+    # At 0.4 m a step down of -50° (or the first of the -30° spiral, off the platform) lands
+    # on a stone whose near part lies under the higher one: the foot must land beyond it.
+    for key, d in (("flat_phi20", 0.6), ("continuous_theta-50", 0.6), ("spiral_theta30", 0.6),
+                   ("single_theta-50", 0.4), ("spiral_theta-30", 0.4)):
         s = next(x for x in SETTINGS if x.key == key)
-        case = stepping_case(s, 0.6, 0)
+        case = stepping_case(s, d, 0)
         scene = Scene.from_dict(case.scene)
         hint = parse_hint(case.task)
         tops = [scene.targets[f"stone{i}"] for i in range(1, len(hint.stones) + 1)]
         assert np.allclose(agent_to_mj(np.array(hint.stones)), tops, atol=1e-3)
+        assert hint.platform == (1.2, 1.0)
         clip, _ = _plan_clip(case)
         m = stepping_metrics(clip, scene)
         assert m["success"], (key, m)
+        # the clip the pipeline makes of it: no foot inside a stone's block
+        _, _, steps, poses = PLANNER._plan(case.instruction, 0, 1.0, case.task)
+        keyframes = [Pose.standing(), *poses]
+        filled = clean_contacts(interpolate_keyframes(
+            keyframes, [st.interval_s for st in steps],
+            airborne=airborne_keyframes(keyframes, scene.height)), scene.height)[0]
+        assert stepping_metrics(filled, scene)["success"], key
+        feet = [SKELETON.index[n] for n in ("left_ankle", "right_ankle", "left_toes",
+                                            "right_toes")]
+        joints = filled.joint_positions()[:, feet].reshape(-1, 3)
+        for p in scene.geometry.primitives:
+            if p.kind == "box" and p.name.startswith("stone"):
+                d_xy = joints[:, :2] - np.array(p.pos[:2])
+                c, s_ = np.cos(p.yaw), np.sin(p.yaw)
+                u, v = d_xy[:, 0] * c + d_xy[:, 1] * s_, -d_xy[:, 0] * s_ + d_xy[:, 1] * c
+                inside = ((np.abs(u) < p.size[0]) & (np.abs(v) < p.size[1])
+                          & (np.abs(joints[:, 2] - p.pos[2]) < p.size[2]))
+                assert not inside.any(), (key, p.name)
 
 
 def test_default_sizes_depend_on_the_model():

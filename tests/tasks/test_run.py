@@ -121,8 +121,10 @@ def test_stepping_stones_one_setting(tmp_path):
     assert row["evaluation"]["stones_reached"] == row["evaluation"]["n_stones"] == 5
     (full,) = json.loads((tmp_path / "table.json").read_text())["rows"]
     assert full["compute_s"] >= full["wall_s"] * 0.5 > 0  # the stages' seconds, kept on resume
-    assert "| &nbsp;&nbsp;Φ = 0 | 1.45, 1.50 | 1.40, 1.45 | 0.60, 0.60 | 0.60, 0.60 |" in \
-        (tmp_path / "table.md").read_text()
+    table = (tmp_path / "table.md").read_text()
+    # without a tracker the kinematic clip is the one evaluated: one column of ours, not two
+    assert "| &nbsp;&nbsp;Φ = 0 | 1.45, 1.50 | 1.40, 1.45 | 0.60, 0.60 |\n" in table
+    assert table.count("Ours (kinematic)") == 1
 
 
 def test_compare_writes_the_voting_page_with_both_videos(synthesis_dir, tmp_path):

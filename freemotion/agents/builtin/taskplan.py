@@ -68,6 +68,15 @@ LEG_REACH = 0.97
 SWING_LIFT = 0.14
 #: The foot's centre lies this far ahead of the ankle (m): stones are aimed at with it.
 FOOT_CENTRE_AHEAD = 0.06
+#: Half the foot's length (m): the heel 0.06 m behind the ankle to the toe tip 0.18 m ahead.
+FOOT_HALF_LENGTH = 0.12
+#: A foot stepping down onto a stone lands with its heel this far beyond the edge of the
+#: higher stone it left (m), room for the shin, and its toes at most this far over the stone's
+#: own far edge.
+STONE_EDGE_CLEARANCE = 0.03
+TOES_OVER_EDGE = 0.06
+#: … and it is lifted this far of the way to its landing spot (:meth:`Walker.step`).
+OVERHANG_SWING_AT = 0.9
 #: Sitting: ankles this far in front of the seat point (m); the pelvis joint this high above
 #: the seat surface (m): the hip joints' drop plus the thighs' radius, the body resting on its
 #: thighs (a lower pelvis would sink the thighs into the seat).
@@ -112,6 +121,8 @@ _TABLE_IN = re.compile(r"(\d+(?:\.\d+)?) m in from the table's edge", re.IGNOREC
 _EDGE = re.compile(r"front\s+edge is (\d+(?:\.\d+)?) m in front", re.IGNORECASE)
 _MATTRESS = re.compile(r"mattress top (?:is )?at y = (-?\d+(?:\.\d+)?)", re.IGNORECASE)
 _STONE = re.compile(r"\bstone (\d+) (?:at|is at|:)\s*" + _VEC, re.IGNORECASE)
+_PLATFORM = re.compile(r"start platform of (\d+(?:\.\d+)?) m by (\d+(?:\.\d+)?) m",
+                       re.IGNORECASE)
 
 Vec = tuple[float, float, float]
 
@@ -130,6 +141,7 @@ class TaskHint:
     table_in: float | None = None  # the reach target's distance in from the table's edge (m)
     mattress_y: float | None = None
     stones: tuple[Vec, ...] = ()
+    platform: tuple[float, float] | None = None  # the start platform's length, width (m)
 
     @property
     def usable(self) -> bool:
@@ -152,6 +164,7 @@ def parse_hint(text: str | None) -> TaskHint:
     wide, long, mattress = _WIDE.search(text), _LONG.search(text), _MATTRESS.search(text)
     edge, table_in = _EDGE.search(text), _TABLE_IN.search(text)
     stones = sorted((int(m.group(1)), _vec(m.group(2))) for m in _STONE.finditer(text))
+    platform = _PLATFORM.search(text)
     return TaskHint(
         joint=contact.group(1).lower() if contact else None,
         point=_vec(contact.group(2)) if contact else None,
@@ -162,7 +175,8 @@ def parse_hint(text: str | None) -> TaskHint:
         front_edge=float(edge.group(1)) if edge else None,
         table_in=float(table_in.group(1)) if table_in else None,
         mattress_y=float(mattress.group(1)) if mattress else None,
-        stones=tuple(v for _, v in stones))
+        stones=tuple(v for _, v in stones),
+        platform=(float(platform.group(1)), float(platform.group(2))) if platform else None)
 
 
 # --- geometry on the ground plane (agent x = left, z = forward) -----------------------------
@@ -319,16 +333,18 @@ class Walker:
         return yaw
 
     def step(self, side: str, ankle: np.ndarray, heading: float, text: str = "", *,
-             dt: float, lean_m: float = 0.0) -> None:
+             dt: float, lean_m: float = 0.0, swing_at: float = 0.5) -> None:
         """Move the ``side`` ankle to ``ankle`` (agent point) and turn to ``heading``: a lift
         and a landing keyframe ``dt`` s apart each (times the tempo); ``lean_m`` moves the
-        pelvis that far ahead (m) at the lift (gait initiation)."""
+        pelvis that far ahead (m) at the lift (gait initiation); the lifted foot is
+        ``swing_at`` of the way from its start to ``ankle`` (over the landing spot at 1: it
+        then comes straight down, past an edge it must not cut)."""
         other = "left" if side == "right" else "right"
         start, stance = self.feet[side], self.feet[other]
         dt = round(self.tempo * dt, 3)
         s, o = side[0], other[0]
         mid_h = self.heading + wrap(heading - self.heading) / 2
-        swing = (start + ankle) / 2
+        swing = start + swing_at * (np.asarray(ankle, dtype=float) - start)
         swing[1] = max(start[1], ankle[1], stance[1]) + SWING_LIFT
         pel = stance * 0.65 + swing * 0.35 + (ANKLE_BACK + lean_m) * forward_of(mid_h)
         pel[1] = pelvis_height(pel, [stance], mid_h)
@@ -548,31 +564,55 @@ def _lie(hint: TaskHint, w: Walker) -> None:
     w.steps.append(Step(lie, 0.8, "The humanoid rests lying on its back on the bed"))
 
 
+def stone_aim(c: np.ndarray, heading: float, length: float, prev: np.ndarray,
+              prev_heading: float, prev_size: tuple[float, float] | None) -> float:
+    """How far ahead of the stone's top centre ``c`` (m, along ``heading``, deg; the stone
+    ``length`` m long) the foot's centre lands: 0, unless the stone or platform it comes from
+    (top centre ``prev``, heading ``prev_heading``, ``prev_size`` (length, width) m; None when
+    unknown) is higher. That one then hangs over this stone's near part (a steep step down:
+    0.4 m at -50° is 0.26 m ahead), where no foot fits: the heel lands just beyond its far
+    edge, the toes at most a little over this stone's own far edge."""
+    if prev_size is None or prev[1] <= c[1]:
+        return 0.0
+    turn = math.radians(heading - prev_heading)
+    far_edge = (float(np.dot(prev - c, forward_of(heading)))
+                + 0.5 * prev_size[0] * abs(math.cos(turn))
+                + 0.5 * prev_size[1] * abs(math.sin(turn)))
+    lo = far_edge + STONE_EDGE_CLEARANCE + FOOT_HALF_LENGTH
+    return max(0.0, min(lo, 0.5 * length - FOOT_HALF_LENGTH + TOES_OVER_EDGE))
+
+
 def _stones(hint: TaskHint, w: Walker) -> None:
     prev = np.zeros(3)
+    prev_h = w.heading
     last = len(hint.stones) - 1
+    size = (hint.length, hint.width) if hint.length and hint.width else None
+    prev_size = hint.platform
     for i, stone in enumerate(hint.stones):
         c = np.array(stone)
         h = heading_of(c - prev) if np.hypot(*(c - prev)[[0, 2]]) > 1e-6 else w.heading
         side = w.next_side
         sign = 1.0 if side == "left" else -1.0
-        ankle = c - FOOT_CENTRE_AHEAD * forward_of(h) + sign * 0.05 * left_of(h)
+        aim = stone_aim(c, h, size[0], prev, prev_h, prev_size) if size is not None else 0.0
+        ankle = c + (aim - FOOT_CENTRE_AHEAD) * forward_of(h) + sign * 0.05 * left_of(h)
         ankle[1] = c[1] + ANKLE_Y
         # the walk's cadence, slower for the steps longer than a walking one (the first one
         # starts from standing, without the approach walk's lean: the step onto a stone
         # already carries the pelvis forward)
         gap = float(np.hypot(*(c - prev)[[0, 2]]))
         dt = WALK_STEP_S * math.sqrt(max(1.0, gap / STEP_M))
+        # Down onto a stone under the one it leaves: the foot clears that one's edge first.
         w.step(side, ankle, h, f"The {side} foot steps onto stone {i + 1}",
-               dt=max(dt, STEP_IN_PLACE_S) if i == 0 else dt)
+               dt=max(dt, STEP_IN_PLACE_S) if i == 0 else dt,
+               swing_at=OVERHANG_SWING_AT if aim > 0 else 0.5)
         if i == last:
             other = w.next_side
             s2 = 1.0 if other == "left" else -1.0
-            spot = c - FOOT_CENTRE_AHEAD * forward_of(h) + s2 * 0.13 * left_of(h)
+            spot = c + (aim - FOOT_CENTRE_AHEAD) * forward_of(h) + s2 * 0.13 * left_of(h)
             spot[1] = c[1] + ANKLE_Y
             w.step(other, spot, h, f"The {other} foot joins on the last stone",
-                   dt=STEP_IN_PLACE_S)
-        prev = c
+                   dt=STEP_IN_PLACE_S, swing_at=OVERHANG_SWING_AT if aim > 0 else 0.5)
+        prev, prev_h, prev_size = c, h, size
 
 
 def plan_task(motion: str, style: Style, hint: TaskHint) -> list[Step] | None:
