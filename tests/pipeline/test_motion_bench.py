@@ -29,7 +29,8 @@ def test_the_neutral_walk_moves_like_the_cmu_walks(rows):
     assert 1.2 <= after["speed_m_s"] <= 1.5
     assert 95 <= after["cadence_steps_min"] <= 135  # people walk at about 100–130 steps/min
     assert 0.02 <= after["pelvis_bob_m"] <= 0.07
-    assert after["arm_swing_m"] >= 0.3 and after["arm_leg_correlation"] < -0.8
+    # the wrists' fore-aft swing of the CMU walks here: 0.50-0.57 m
+    assert 0.50 <= after["arm_swing_m"] <= 0.57 and after["arm_leg_correlation"] < -0.8
     assert abs(after["torso_lean_deg"]) < 10
     assert after["skating_ratio"] <= 0.02 and after["penetration_mm"] <= 2.0
     before = rows["walk"]["before"]

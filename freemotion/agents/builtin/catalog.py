@@ -151,7 +151,7 @@ RUN_STEPS = 4
 ARM_MID_DEG, ARM_SWING_DEG = 2.0, 45.0
 
 
-def _walk(step: float = 30.0, back: float = 23.0, arm: float = 36.0) -> tuple[Step, ...]:
+def _walk(step: float = 30.0, back: float = 23.0, arm: float = 39.0) -> tuple[Step, ...]:
     def contact(front: str, dt: float, reach: float = 1.0) -> Step:
         f, b = front[0], ("r" if front == "left" else "l")
         stance = "right" if front == "left" else "left"
