@@ -13,7 +13,10 @@ What is added here (and only here) on top of the kinematic humanoid:
 * **Contact model**: elliptic friction cones with ``impratio`` 10 (pyramidal cones let standing
   feet creep backwards by centimetres a second under PD; elliptic cones with a high impedance ratio
   make static friction behave as static), friction 1 (the MJCF default), soft contacts
-  (``solref`` 0.015 s, MuJoCo raises it to two timesteps).
+  (``solref`` 0.015 s, MuJoCo raises it to two timesteps). The feet also have **torsional
+  friction** (``condim`` 4, :data:`FOOT_TORSION`): a point contact has none, so a foot on its
+  toes or its heel turned freely about the vertical; a standing body under a 50 N m yaw torque
+  spun its feet 150° without it, 1° with it, and tracked walks drifted sideways on slipping feet.
 
 Timing (see :data:`SIM_TIMESTEP`): the simulation runs at 120 Hz, the controller at 20 Hz
 (6 substeps), as in ControlVAE. 120 Hz with the ``implicitfast`` integrator is stable for the
@@ -50,6 +53,10 @@ IMPRATIO = 10.0
 #: 0.05 elsewhere keep 120 Hz stable (240 Hz with the MJCF value is stable too, at twice the cost).
 ARMATURE = 0.05
 FOOT_ARMATURE = 0.1
+#: Torsional friction of the feet's contacts (m: the largest twisting torque is this times
+#: the normal force): about two thirds of the friction coefficient times the radius of a heel
+#: or forefoot patch of 4–5 cm.
+FOOT_TORSION = 0.03
 #: Names of the centre-of-mass position and velocity sensors.
 COM_SENSOR = "com_pos"
 COM_VEL_SENSOR = "com_vel"
@@ -131,6 +138,11 @@ def build_model(scene_parts: ModelParts | None = None, *, timestep: float = SIM_
                                                           skeleton=skeleton))
     model.opt.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
     model.opt.impratio = IMPRATIO
+    feet = {model.body(j.name).id for j in skeleton.joints if j.name.endswith(("_ankle", "_toes"))}
+    for g in range(model.ngeom):
+        if int(model.geom_bodyid[g]) in feet:
+            model.geom_condim[g] = 4
+            model.geom_friction[g, 1] = FOOT_TORSION
     for j in skeleton.joints[1:]:
         arm = FOOT_ARMATURE if j.name.endswith(("_ankle", "_toes")) else ARMATURE
         for axis in j.hinge_order:

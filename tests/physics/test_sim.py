@@ -92,3 +92,25 @@ def test_control_period_must_divide():
     assert substeps(1 / 120, 20) == 6
     with pytest.raises(ValueError, match="multiple"):
         substeps(1 / 100, 30)
+
+
+def test_standing_feet_do_not_spin_under_a_twisting_torque():
+    """A 50 N m yaw torque on the pelvis for 1.5 s: the feet's torsional friction holds them
+    (a point contact has none: without it the feet turned about 150° and slid 0.2 m)."""
+    from scipy.spatial.transform import Rotation
+
+    sim = Simulation()
+    sim.reset(Pose.standing())
+    m, d = sim.model, sim.data
+    for _ in range(10):  # settle for 0.5 s
+        sim.step()
+    feet = [m.body(n).id for n in ("left_ankle", "right_ankle")]
+    yaw0 = Rotation.from_matrix(d.xmat[feet].reshape(-1, 3, 3)).as_euler("zyx")[:, 0]
+    pos0 = d.xpos[feet].copy()
+    d.xfrc_applied[m.body("pelvis").id, 5] = 50.0
+    for _ in range(30):
+        sim.step()
+    yaw = Rotation.from_matrix(d.xmat[feet].reshape(-1, 3, 3)).as_euler("zyx")[:, 0]
+    assert np.degrees(np.abs(yaw - yaw0)).max() < 6.0
+    assert np.linalg.norm(d.xpos[feet] - pos0, axis=1).max() < 0.01
+    assert d.qpos[2] > 0.85  # still standing

@@ -26,7 +26,8 @@ def test_bench_sim_runs_each_motion_in_each_scene():
             assert c["simulated_s"] == pytest.approx(0.5, abs=1e-6)
             assert c["final_pelvis_z"] > 0.85, scene
         else:
-            # One stepping cycle at least (2.4 s of the clip and its ends); PD falls.
-            assert c["simulated_s"] > 2.4 and c["final_pelvis_z"] < 0.5, scene
+            # One stepping cycle at least (2.4 s of the clip and its ends); PD falls (the
+            # pelvis far below standing's 0.94 m: about 0.5 m on its knees, less lying).
+            assert c["simulated_s"] > 2.4 and c["final_pelvis_z"] < 0.6, scene
     assert data["realtime_factor"] == min(c["realtime_factor"] for c in data["cases"])
     assert_finite(data)

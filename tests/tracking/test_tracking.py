@@ -32,7 +32,7 @@ def test_plain_pd_falls_on_stepping(clip, runs):
     pd, _ = runs
     m = tracking_metrics(clip, pd.clip)
     assert not m["success"] and m["max_error_m"] > FAIL_DISTANCE
-    assert pd.clip.root_pos[-1, 2] < 0.5  # on the floor
+    assert pd.clip.root_pos[-1, 2] < 0.6  # fallen (standing: 0.94; on its knees: about 0.5)
 
 
 def test_sampling_tracker_keeps_stepping_upright_and_beats_pd(clip, runs):
