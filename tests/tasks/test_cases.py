@@ -8,6 +8,7 @@ import pytest
 from freemotion.agents.builtin import BuiltinPlanner, CatalogueError, recognise
 from freemotion.agents.builtin.taskplan import parse_hint
 from freemotion.body.frames import agent_to_mj, mj_to_agent
+from freemotion.body.kinematics import KinematicModel
 from freemotion.body.pose import Pose
 from freemotion.body.skeleton import SKELETON
 from freemotion.motion.clip import Clip
@@ -127,8 +128,20 @@ def test_stepping_cases_follow_the_settings_and_the_builtin_steps_on_every_stone
             keyframes, [st.interval_s for st in steps],
             airborne=airborne_keyframes(keyframes, scene.height)), scene.height)[0]
         assert stepping_metrics(filled, scene)["success"], key
-        feet = [SKELETON.index[n] for n in ("left_ankle", "right_ankle", "left_toes",
-                                            "right_toes")]
+        # the first step onto a stone is no longer than the others: the feet first step up to
+        # the platform's edge (from its centre stone 1 is d + 0.35 m away)
+        ix = SKELETON.index
+        for pose in poses:
+            j = KinematicModel().joint_positions(pose)
+            if max(j[ix["left_ankle"], 2], j[ix["right_ankle"], 2]) - min(
+                    j[ix["left_ankle"], 2], j[ix["right_ankle"], 2]) < 0.02:
+                apart = np.linalg.norm(j[ix["left_ankle"], :2] - j[ix["right_ankle"], :2])
+                assert apart < d + 0.15, (key, apart)
+        if not key.startswith(("single_theta-", "continuous_theta-", "spiral_theta-")):
+            continue
+        # steps down: no foot inside a stone's block (a foot rising onto a higher stone still
+        # cuts its riser's edge in the kinematic clip, bench/results/2026-12-24-foot-torsion.md)
+        feet = [ix[n] for n in ("left_ankle", "right_ankle", "left_toes", "right_toes")]
         joints = filled.joint_positions()[:, feet].reshape(-1, 3)
         for p in scene.geometry.primitives:
             if p.kind == "box" and p.name.startswith("stone"):

@@ -582,7 +582,37 @@ def stone_aim(c: np.ndarray, heading: float, length: float, prev: np.ndarray,
     return max(0.0, min(lo, 0.5 * length - FOOT_HALF_LENGTH + TOES_OVER_EDGE))
 
 
+def _to_platform_edge(hint: TaskHint, w: Walker) -> None:
+    """Step up to the start platform's edge toward stone 1 (both feet, the toes
+    :data:`STONE_EDGE_CLEARANCE` short of it, and short of a higher first stone that hangs over
+    it), so that the first step onto a stone is no longer than the gap between stones: from the
+    platform's centre it would be d + 0.35 m (a step of 0.75 m from standing at d = 0.4).
+    Nothing when the platform's size is not known or the feet are within 10 cm of the edge."""
+    if hint.platform is None or not hint.stones:
+        return
+    first = np.array(hint.stones[0])
+    h = heading_of(first)
+    r = math.radians(h)  # the platform is square to the start heading (agent +z)
+    c, s = abs(math.cos(r)), abs(math.sin(r))
+    edge = min(0.5 * hint.platform[0] / c if c > 1e-9 else math.inf,
+               0.5 * hint.platform[1] / s if s > 1e-9 else math.inf)
+    if first[1] > 0.0 and hint.length:
+        edge = min(edge, float(np.hypot(first[0], first[2])) - 0.5 * hint.length)
+    # the ankle along the heading: the toe tip lies FOOT_CENTRE_AHEAD + FOOT_HALF_LENGTH ahead
+    ankle = edge - STONE_EDGE_CLEARANCE - FOOT_CENTRE_AHEAD - FOOT_HALF_LENGTH
+    if ankle + ANKLE_BACK < 0.1:
+        return
+    centre = (ankle + ANKLE_BACK) * forward_of(h)
+    for k in range(2):
+        side = w.next_side
+        w.step(side, w.foot_spot(side, centre, h), h,
+               f"The {side} foot steps forward to the edge of the start platform" if k == 0
+               else f"The {side} foot joins it at the edge, facing the first stone",
+               dt=STEP_IN_PLACE_S)
+
+
 def _stones(hint: TaskHint, w: Walker) -> None:
+    _to_platform_edge(hint, w)
     prev = np.zeros(3)
     prev_h = w.heading
     last = len(hint.stones) - 1
@@ -599,7 +629,10 @@ def _stones(hint: TaskHint, w: Walker) -> None:
         # the walk's cadence, slower for the steps longer than a walking one (the first one
         # starts from standing, without the approach walk's lean: the step onto a stone
         # already carries the pelvis forward)
-        gap = float(np.hypot(*(c - prev)[[0, 2]]))
+        # (the first from where the feet stand)
+        start = (prev if i > 0 else (w.feet["left"] + w.feet["right"]) / 2
+                 + FOOT_CENTRE_AHEAD * forward_of(h))
+        gap = float(np.hypot(*(c - start)[[0, 2]]))
         dt = WALK_STEP_S * math.sqrt(max(1.0, gap / STEP_M))
         # Down onto a stone under the one it leaves: the foot clears that one's edge first.
         w.step(side, ankle, h, f"The {side} foot steps onto stone {i + 1}",
