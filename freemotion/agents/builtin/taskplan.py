@@ -626,10 +626,9 @@ def _stones(hint: TaskHint, w: Walker) -> None:
         aim = stone_aim(c, h, size[0], prev, prev_h, prev_size) if size is not None else 0.0
         ankle = c + (aim - FOOT_CENTRE_AHEAD) * forward_of(h) + sign * 0.05 * left_of(h)
         ankle[1] = c[1] + ANKLE_Y
-        # the walk's cadence, slower for the steps longer than a walking one (the first one
-        # starts from standing, without the approach walk's lean: the step onto a stone
-        # already carries the pelvis forward)
-        # (the first from where the feet stand)
+        # the walk's cadence, slower for the steps longer than a walking one, the first
+        # measured from where the feet stand (it starts from standing, without the approach
+        # walk's lean: the step onto a stone already carries the pelvis forward)
         start = (prev if i > 0 else (w.feet["left"] + w.feet["right"]) / 2
                  + FOOT_CENTRE_AHEAD * forward_of(h))
         gap = float(np.hypot(*(c - start)[[0, 2]]))
