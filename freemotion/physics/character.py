@@ -138,13 +138,13 @@ def build_model(scene_parts: ModelParts | None = None, *, timestep: float = SIM_
                                                           skeleton=skeleton))
     model.opt.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
     model.opt.impratio = IMPRATIO
-    feet = {model.body(j.name).id for j in skeleton.joints if j.name.endswith(("_ankle", "_toes"))}
-    for g in range(model.ngeom):
-        if int(model.geom_bodyid[g]) in feet:
-            model.geom_condim[g] = 4
-            model.geom_friction[g, 1] = FOOT_TORSION
     for j in skeleton.joints[1:]:
-        arm = FOOT_ARMATURE if j.name.endswith(("_ankle", "_toes")) else ARMATURE
+        foot = j.name.endswith(("_ankle", "_toes"))
+        if foot:
+            geoms = model.geom_bodyid == model.body(j.name).id
+            model.geom_condim[geoms] = 4
+            model.geom_friction[geoms, 1] = FOOT_TORSION
+        arm = FOOT_ARMATURE if foot else ARMATURE
         for axis in j.hinge_order:
             dof = model.joint(f"{j.name}_{axis}").dofadr[0]
             model.dof_armature[dof] = max(model.dof_armature[dof], arm)

@@ -259,24 +259,24 @@ def stepping_table(rows: list[dict], info: dict) -> tuple[dict, str]:
     tracked = info.get("tracker") != "none"
     clip = "tracked" if tracked else "kinematic"
     beside = " and on the kinematic one" if tracked else ""
+    ours = [clip, "kinematic"] if tracked else [clip]
     md += ["Per setting: the largest d (m) that succeeded in all runs, and in at least one "
            f"(success: every stone reached by a foot and no fall), on the {clip} clip{beside} "
            f"(within the d swept, which stops where every run fails on the {clip} clip).", "",
-           f"| Task parameter | ALLSTEPS (paper) | FreeMotion (paper) | Ours ({clip}) |"
-           + (" Ours (kinematic) |" if tracked else ""),
-           "| --- | --- | --- | --- |" + (" --- |" if tracked else "")]
+           "| Task parameter | ALLSTEPS (paper) | FreeMotion (paper) | "
+           + " | ".join(f"Ours ({c})" for c in ours) + " |",
+           "|" + " --- |" * (3 + len(ours))]
     group = None
     for s in SETTINGS:
         if s.key not in settings:
             continue
         if s.group != group:
-            md.append(f"| *{s.group}* | | | |" + (" |" if tracked else ""))
+            md.append(f"| *{s.group}* |" + " |" * (2 + len(ours)))
             group = s.group
         v = settings[s.key]
-        kin = v["kinematic"]
+        values = [v, v["kinematic"]][:len(ours)]
         md.append(f"| &nbsp;&nbsp;{s.label} | {pair(s.allsteps)} | {pair(s.paper)} | "
-                  f"{pair((v['max_d_all'], v['max_d_any']))} |"
-                  + (f" {pair((kin['max_d_all'], kin['max_d_any']))} |" if tracked else ""))
+                  + " | ".join(pair((x["max_d_all"], x["max_d_any"])) for x in values) + " |")
     md += ["", "## Successes per d", "", "| setting | " + "d: successes / runs |", "| --- | --- |"]
     for k, v in settings.items():
         md.append(f"| {k} | " + ", ".join(f"{d}: {x['successes']}/{x['runs']}"

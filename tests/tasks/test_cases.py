@@ -145,10 +145,7 @@ def test_stepping_cases_follow_the_settings_and_the_builtin_steps_on_every_stone
         joints = filled.joint_positions()[:, feet].reshape(-1, 3)
         for p in scene.geometry.primitives:
             if p.kind == "box" and p.name.startswith("stone"):
-                d_xy = joints[:, :2] - np.array(p.pos[:2])
-                c, s_ = np.cos(p.yaw), np.sin(p.yaw)
-                u, v = d_xy[:, 0] * c + d_xy[:, 1] * s_, -d_xy[:, 0] * s_ + d_xy[:, 1] * c
-                inside = ((np.abs(u) < p.size[0]) & (np.abs(v) < p.size[1])
+                inside = (np.isfinite(p.height(joints[:, :2]))
                           & (np.abs(joints[:, 2] - p.pos[2]) < p.size[2]))
                 assert not inside.any(), (key, p.name)
 

@@ -634,16 +634,16 @@ def _stones(hint: TaskHint, w: Walker) -> None:
         gap = float(np.hypot(*(c - start)[[0, 2]]))
         dt = WALK_STEP_S * math.sqrt(max(1.0, gap / STEP_M))
         # Down onto a stone under the one it leaves: the foot clears that one's edge first.
+        swing = {"swing_at": OVERHANG_SWING_AT} if aim > 0 else {}
         w.step(side, ankle, h, f"The {side} foot steps onto stone {i + 1}",
-               dt=max(dt, STEP_IN_PLACE_S) if i == 0 else dt,
-               swing_at=OVERHANG_SWING_AT if aim > 0 else 0.5)
+               dt=max(dt, STEP_IN_PLACE_S) if i == 0 else dt, **swing)
         if i == last:
             other = w.next_side
             s2 = 1.0 if other == "left" else -1.0
             spot = c + (aim - FOOT_CENTRE_AHEAD) * forward_of(h) + s2 * 0.13 * left_of(h)
             spot[1] = c[1] + ANKLE_Y
             w.step(other, spot, h, f"The {other} foot joins on the last stone",
-                   dt=STEP_IN_PLACE_S, swing_at=OVERHANG_SWING_AT if aim > 0 else 0.5)
+                   dt=STEP_IN_PLACE_S, **swing)
         prev, prev_h, prev_size = c, h, size
 
 
