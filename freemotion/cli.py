@@ -180,8 +180,8 @@ def generate(
     tracker: str = typer.Option("auto", "--tracker", help="auto, controlvae, sampling or none."),
     resume: str = typer.Option(None, "--resume", metavar="DIR",
                                help="Continue the interrupted run in DIR."),
-    max_keyframes: int = typer.Option(None, "--max-keyframes", show_default="16",
-                                      help="Most keyframes."),
+    max_keyframes: int = typer.Option(None, "--max-keyframes", show_default="40",
+                                      help="Most keyframes per sub-motion."),
     commands_per_part: int = typer.Option(None, "--commands-per-part", show_default="5",
                                           help="Most commands per body part and keyframe."),
     samples: int = typer.Option(1, "--samples", help="Independent runs DIR/sample_00 … with "
@@ -222,6 +222,7 @@ def generate(
 
     from rich.console import Console
 
+    from freemotion.agents.session import DEFAULT_MAX_KEYFRAMES
     from freemotion.api import generate as run_pipeline
     from freemotion.pipeline.display import PipelineProgress, summary_lines
 
@@ -267,7 +268,7 @@ def generate(
         return
     try:
         with PipelineProgress(console, enabled=not (quiet or as_json),
-                              max_keyframes=max_keyframes or 16) as display:
+                              max_keyframes=max_keyframes or DEFAULT_MAX_KEYFRAMES) as display:
             result = run_pipeline(
                 text, llm=llm, scene=scene, out=folder, tracker=tracker, resume=bool(resume),
                 max_keyframes=max_keyframes, commands_per_part=commands_per_part, seed=seed,

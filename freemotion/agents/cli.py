@@ -36,8 +36,8 @@ def register(app: typer.Typer, *, bench_app: typer.Typer, eval_app: typer.Typer)
                                        show_default="configured, else builtin",
                                        help="Model spec: openai:MODEL, anthropic:MODEL, "
                                        "ollama:MODEL, replay:DIR, human, builtin."),
-        max_keyframes: int | None = typer.Option(None, "--max-keyframes", show_default="16",
-                                                 help="Most keyframes to design."),
+        max_keyframes: int | None = typer.Option(None, "--max-keyframes", show_default="40",
+                                                 help="Most keyframes to design per sub-motion."),
         commands_per_part: int | None = typer.Option(None, "--commands-per-part",
                                                      show_default="5", help="Most commands "
                                                      "per body part and keyframe."),

@@ -60,8 +60,10 @@ from freemotion.progress import Progress, ProgressEvent, ProgressKind, ignore
 from freemotion.render.identity import picture_identity
 from freemotion.render.renderer import encode_png_fast
 
-#: The paper's upper limit on designed keyframes is not given; 16 covers two walk cycles.
-DEFAULT_MAX_KEYFRAMES = 16
+#: The paper's upper limit on designed keyframes is not given; 40 covers the builtin run from
+#: standing to standing (38: it speeds up over three steps, brakes over three, four keyframes
+#: a step), a real model's long motions, and stops one that never says Done.
+DEFAULT_MAX_KEYFRAMES = 40
 DEFAULT_IMAGE_SIZE = 512
 #: Pictures the designer's conversation carries (the latest ones); the paper keeps them all.
 DEFAULT_DESIGNER_IMAGES = 2
@@ -359,7 +361,8 @@ def generate_keyframes(text: str, *, llm: ChatModel | str | None = None, out_dir
         llm: a chat model, a model spec (``openai:gpt-4o``, ``replay:DIR`` …) or None (the
             configured one, else the builtin planner with a notice in ``run.notice``).
         out_dir: the run folder (created).
-        max_keyframes: most keyframes to design (default 16).
+        max_keyframes: most keyframes to design per sub-motion (default
+            :data:`DEFAULT_MAX_KEYFRAMES`).
         commands_per_part: most commands per body part and keyframe (default 5).
         seed, temperature: sampling (recorded; default seed 0, the provider's temperature).
         ablation: ``"no-body-part-descriptions"`` or ``"no-visual-feedback"``.

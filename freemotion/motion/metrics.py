@@ -110,17 +110,21 @@ STRIKE_HIGH_M = 0.06
 class GaitMetrics:
     """How a clip moves as a gait (docs/metrics.md, "Gait"): mean horizontal pelvis speed
     (m/s; between the first and the last foot strike when there are three or more); cadence
-    (foot strikes per minute, None with fewer than three strikes); pelvis bob (median over
-    steps of the pelvis height range within a step, m; None without steps); arm swing
-    (fore-aft range, 5th to 95th percentile, of each wrist relative to the pelvis along the
-    heading, mean of both arms, m); the correlation of the arms' fore-aft difference with the
-    feet's (negative: the arms swing opposite to the legs; None when either does not move);
-    the mean forward lean of the torso (pelvis to neck against the vertical, deg, relative to
-    the standing pose; over the steps when there are three strikes or more) and the number of
-    foot strikes."""
+    (foot strikes per minute, None with fewer than three strikes); cruising speed (the
+    fastest gait cycle's mean horizontal pelvis speed, a cycle being two steps, from a foot
+    strike to the next but one, m/s; None with fewer than three strikes: a clip that starts
+    and stops at rest gets up to its gait's speed over its first steps, and this is that
+    speed); pelvis bob (median over steps of the pelvis height range within a step, m; None
+    without steps); arm swing (fore-aft range, 5th to 95th percentile, of each wrist relative
+    to the pelvis along the heading, mean of both arms, m); the correlation of the arms'
+    fore-aft difference with the feet's (negative: the arms swing opposite to the legs; None
+    when either does not move); the mean forward lean of the torso (pelvis to neck against
+    the vertical, deg, relative to the standing pose; over the steps when there are three
+    strikes or more) and the number of foot strikes."""
 
     speed_m_s: float
     cadence_steps_min: float | None
+    cruise_speed_m_s: float | None
     pelvis_bob_m: float | None
     arm_swing_m: float
     arm_leg_correlation: float | None
@@ -171,13 +175,16 @@ def gait(clip: Clip) -> GaitMetrics:
     ix = SKELETON.index
     n = c.num_frames
     strikes = foot_strikes(c)
-    cadence = bob = None
+    cadence = bob = cruise = None
     lo, hi = 0, n
     if len(strikes) >= 3:
         cadence = 60.0 * (len(strikes) - 1) / ((strikes[-1] - strikes[0]) / c.fps)
         bob = float(np.median([np.ptp(c.root_pos[a:b + 1, 2])
                                for a, b in zip(strikes[:-1], strikes[1:], strict=True)]))
         lo, hi = strikes[0], strikes[-1] + 1
+        step = np.linalg.norm(np.diff(c.root_pos[:, :2], axis=0), axis=1)
+        cruise = float(max(step[a:b].sum() / (b - a)
+                           for a, b in zip(strikes[:-2], strikes[2:], strict=True)) * c.fps)
     speed = float(np.linalg.norm(np.diff(c.root_pos[lo:hi, :2], axis=0), axis=1).mean()
                   * c.fps) if hi - lo > 1 else 0.0
     lateral = j[:, ix["left_hip"]] - j[:, ix["right_hip"]]
@@ -196,5 +203,5 @@ def gait(clip: Clip) -> GaitMetrics:
     up = rest["neck"] - rest["pelvis"]  # the standing trunk leans a little: that is upright
     lean = np.degrees(np.arctan2(np.einsum("ti,ti->t", trunk, forward), trunk[:, 2])
                       - np.arctan2(up[0], up[2]))
-    return GaitMetrics(speed, cadence, bob, swing, corr, float(lean[lo:hi].mean()),
+    return GaitMetrics(speed, cadence, cruise, bob, swing, corr, float(lean[lo:hi].mean()),
                        len(strikes))

@@ -10,6 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
+from freemotion.agents.session import DEFAULT_MAX_KEYFRAMES
 from freemotion.pipeline.report import MotionSource
 from freemotion.progress import ProgressEvent, ProgressKind
 
@@ -51,7 +52,8 @@ class PipelineProgress:
     """Stage, keyframe i of at most N, body part, command count, latest designer sentence and
     the tracker's control windows; :meth:`update` is the pipeline's progress callback."""
 
-    def __init__(self, console: Console, *, enabled: bool = True, max_keyframes: int = 16):
+    def __init__(self, console: Console, *, enabled: bool = True,
+                 max_keyframes: int = DEFAULT_MAX_KEYFRAMES):
         self.console = console
         self.enabled = enabled
         self.max_keyframes = max_keyframes

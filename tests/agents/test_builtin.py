@@ -11,6 +11,7 @@ from freemotion.agents.builtin.catalog import P
 from freemotion.agents.builtin.posture import PostureBuilder
 from freemotion.agents.designer import KeyframeDesigner
 from freemotion.agents.prompts import load_prompt
+from freemotion.agents.session import DEFAULT_MAX_KEYFRAMES
 from freemotion.body.kinematics import KinematicModel
 from freemotion.body.pose import Pose
 from freemotion.body.skeleton import SKELETON
@@ -23,10 +24,11 @@ GREEDY = GenerationParams(temperature=0)
 
 
 def _designer_sequence(instruction: str, params=GREEDY) -> list:
-    designer = KeyframeDesigner(load_prompt("designer_v1"), instruction, max_keyframes=16)
+    designer = KeyframeDesigner(load_prompt("designer_v1"), instruction,
+                                max_keyframes=DEFAULT_MAX_KEYFRAMES)
     messages = [Message("user", designer.first_prompt(COORDS))]
     answers = []
-    for k in range(20):
+    for k in range(DEFAULT_MAX_KEYFRAMES + 4):
         text = PLANNER.complete(messages, params).text
         answer = parse_designer_output(text)
         answers.append(answer)
@@ -41,7 +43,7 @@ def _designer_sequence(instruction: str, params=GREEDY) -> list:
 def test_every_motion_designs_a_valid_sequence(motion):
     answers = _designer_sequence(motion)
     specs = answers[:-1]
-    assert isinstance(answers[-1], DesignDone) and 2 <= len(specs) <= 16
+    assert isinstance(answers[-1], DesignDone) and 2 <= len(specs) <= DEFAULT_MAX_KEYFRAMES
     for spec in specs:
         assert isinstance(spec, KeyframeSpec)
         assert 0.1 <= spec.interval_s <= 2.0

@@ -2,8 +2,9 @@ import numpy as np
 import pytest
 
 from freemotion.body.pose import Pose
+from freemotion.body.skeleton import SKELETON
 from freemotion.motion.clip import Clip
-from freemotion.motion.metrics import lowest_points, plausibility
+from freemotion.motion.metrics import gait, lowest_points, plausibility
 
 
 def _standing(n=30, fps=20.0, dz=0.0, vx=0.0, jerk_x=0.0):
@@ -14,6 +15,34 @@ def _standing(n=30, fps=20.0, dz=0.0, vx=0.0, jerk_x=0.0):
         p.root_pos = p.root_pos + np.array([vx * ti + jerk_x * ti ** 3 / 6.0, 0.0, dz])
         poses.append(p)
     return Clip.from_poses(poses, fps)
+
+
+def _stepping(speed_at, seconds=4.0, fps=20.0):
+    """A stiff-legged figure that lifts each foot in turn (a knee bent 70°, two steps a second)
+    while its pelvis moves forward at ``speed_at(t)`` m/s."""
+    t = np.arange(int(seconds * fps)) / fps
+    knee = {s: SKELETON.index[f"{s}_knee"] - 1 for s in ("left", "right")}
+    bend = SKELETON.joints[knee["left"] + 1].hinge_order.index("y")
+    poses, x = [], 0.0
+    for ti in t:
+        p = Pose.standing()
+        p.root_pos = p.root_pos + np.array([x, 0.0, 0.0])
+        x += speed_at(ti) / fps
+        if 0.1 <= ti % 0.5 <= 0.35:
+            p.angles[knee["left" if ti % 1.0 < 0.5 else "right"], bend] = np.radians(70)
+        poses.append(p)
+    return Clip.from_poses(poses, fps)
+
+
+def test_the_cruising_speed_is_the_fastest_gait_cycle_after_a_slow_start():
+    # two seconds at 0.5 m/s, then 1.5 m/s: the steps between the first and the last strike
+    # average about 1 m/s; the gait's cruising speed is the fast part's
+    g = gait(_stepping(lambda t: 0.5 if t < 2.0 else 1.5))
+    assert g.strikes == 8 and g.cadence_steps_min == pytest.approx(120, abs=3)
+    assert g.cruise_speed_m_s == pytest.approx(1.5)
+    assert 0.9 < g.speed_m_s < 1.2
+    steady = gait(_stepping(lambda t: 1.2))
+    assert steady.cruise_speed_m_s == pytest.approx(1.2) == steady.speed_m_s
 
 
 def test_standing_still_is_all_zeros():

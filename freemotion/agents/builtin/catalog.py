@@ -15,6 +15,8 @@ import re
 from dataclasses import dataclass, field, replace
 from typing import Any
 
+import numpy as np
+
 from freemotion.agents.builtin.posture import Posture
 from freemotion.errors import InputError
 
@@ -127,9 +129,9 @@ ARMS_REST: dict[str, float] = {}
 
 
 #: Neutral gaits, chosen against the CMU walks and run (bench/results/2026-12-23-motion.md,
-#: 2026-12-24-run-jitter.md): a walk of about 1.35 m/s at 120 steps/min (1.25 m/s with its
-#: shorter first and last steps) and a run of about 3.2 m/s at 150 steps/min (2.9 m/s and 165
-#: steps/min between the first and the last foot strike, its braking step included).
+#: 2026-12-24-run-jitter.md, 2026-12-24-run-from-standing.md): a walk of about 1.35 m/s at 120
+#: steps/min (1.25 m/s with its shorter first and last steps) and a run that reaches about
+#: 2.6 m/s at 150 steps/min from standing over three steps and brakes over three.
 WALK_STEP_S = 0.25  # per keyframe, two keyframes a step
 WALK_STEPS = 5  # full steps between the first (shorter) one and the terminal step
 #: The first steps from standing are shorter (gait initiation, as a fraction of a full step):
@@ -145,7 +147,30 @@ END_REACH = (0.8, 0.6)
 #: Gait initiation leans the pelvis this far (stance thigh back, deg) ahead of the supporting
 #: foot before the first contact, so the pelvis gains speed over two keyframes, not one.
 START_LEAN_DEG = 8.0
-RUN_STEPS = 4
+#: The run: its full steps (a stance and a flight each) between those that speed up and slow
+#: down, and the interval between its keyframes (landing, mid-stance, push-off, apex: 0.4 s a
+#: step, 150 steps/min as CMU 02_03).
+RUN_STEPS = 3
+RUN_PHASE_S = 0.1
+#: The neutral run's full-step speed (m/s): the tracked body ran at 2.5 m/s; the reference's
+#: 3 m/s it could not keep up with and fell 0.5 m behind (2026-12-24-run-from-standing.md).
+RUN_SPEED = 2.55
+#: The speed (m/s) of a step at full pace: a stance leg's sweep from landing to push-off
+#: carries the pelvis about 0.6 m in the 0.2 s of the stance, and a flight goes as fast.
+RUN_SWEEP_SPEED = 3.0
+#: The first and the last steps' fractions of the full step (run initiation, braking): a
+#: push from standing straight into full-speed flight asked the tracked body for 8 m/s² and
+#: it fell behind the reference within a step.
+RUN_START_PACE = (0.4, 0.6, 0.8)
+RUN_STOP_PACE = (0.75, 0.5)
+#: The body leans forward this far (deg) per unit change of pace over the next step (back
+#: when it slows down), at most ``RUN_LEAN_MAX_DEG``: a foot pushes the body forward only from
+#: behind its centre of mass, and brakes it only from ahead of it.
+RUN_LEAN_PER_PACE = 40.0
+RUN_LEAN_MAX_DEG = 6.0
+#: The arms swing furthest this long (s) after a push-off, when the legs are furthest apart
+#: (at the push-off itself they led the legs by 70° and the arm-leg correlation read -0.2).
+RUN_ARM_LAG_S = 0.15
 #: The run's arms swing about this shoulder angle by this much (deg), as a cosine over each
 #: step: forward at the push-off of the arm's own leg, back at the other's.
 ARM_MID_DEG, ARM_SWING_DEG = 2.0, 45.0
@@ -203,73 +228,119 @@ def _walk(step: float = 30.0, back: float = 23.0, arm: float = 39.0) -> tuple[St
     return (*steps, stop)
 
 
-def _run(lift: float = 0.06, speed: float = 3.2) -> tuple[Step, ...]:
-    """Push-off, flight and landing keyframes; the pelvis advances at about ``speed`` (m/s) in
-    flight as the stance legs carry it, so the pace stays even."""
+def _run(speed: float = RUN_SPEED, lift: float = 0.08) -> tuple[Step, ...]:
+    """A run from standing to standing at about ``speed`` (m/s): a lean and a short first
+    step, steps at :data:`RUN_START_PACE` of the full one, :data:`RUN_STEPS` full steps,
+    steps at :data:`RUN_STOP_PACE` and a braking step. Each step is a landing, mid-stance (the
+    pelvis at its lowest, the knee most bent), a push-off and the flight's apex (``lift``: the
+    lowest point above the ground, m, at full pace), :data:`RUN_PHASE_S` apart, so the pelvis
+    sinks and rises within the stance as a runner's centre of mass does and flies
+    ballistically between push-off and landing. The body leans into a change of pace
+    (:data:`RUN_LEAN_PER_PACE`)."""
     arms = {"elb_l": 80, "elb_r": 80, "spine": 8}
-    # The stance leg's sweep from landing to push-off carries the pelvis about 0.64 m: in
-    # 0.2 s that is the flight's 3.2 m/s (in 0.15 s it was 4.3 m/s between flights at 3 m/s,
-    # a speed jump every step).
-    flight_s, land_s, stance_s = 0.1, 0.1, 0.2
-    step_s = flight_s + land_s + stance_s
+    phase_s = RUN_PHASE_S
+    step_s = 4 * phase_s
+    full = speed / RUN_SWEEP_SPEED  # the full step's pace; shorter steps scale sweep and flight
 
     def arm(t: float) -> float:
-        """Shoulder angle (deg) of the arm that is forward at push-off, ``t`` s after it."""
-        return ARM_MID_DEG + ARM_SWING_DEG * math.cos(math.pi * t / step_s)
+        """Shoulder angle (deg) of the arm that swings forward with a push-off, ``t`` s after
+        it (furthest forward :data:`RUN_ARM_LAG_S` after it)."""
+        return ARM_MID_DEG + ARM_SWING_DEG * math.cos(math.pi * (t - RUN_ARM_LAG_S) / step_s)
 
-    def flight(front: str) -> Step:
+    def swing_arms(f: str, b: str, t: float) -> dict[str, float]:
+        """Shoulders ``t`` s after the push-off of ``b``'s leg: its arm forward, ``f``'s back."""
+        return {f"sh_{f}": arm(t), f"sh_{b}": 2 * ARM_MID_DEG - arm(t)}
+
+    # While the run speeds up, a short step keeps the full step's flight and the body stays
+    # lower at its push-off, and the pelvis passes its mid-stance a little further ahead, so
+    # that the pelvis keeps an even pace and a ballistic flight (the jitter of those steps:
+    # 354 → 253; a short step scaled as a whole had a flight lower than its push-off). Steps
+    # that slow down stay scaled as a whole: more time on the ground to brake (the tracked
+    # body ran past the end of the reference, out of the posture bounds, with the flights of
+    # full steps there).
+    def apex(front: str, pace: float, pitch: float, speeding_up: bool) -> Step:
         f, b = front[0], ("r" if front == "left" else "l")
-        return Step(P(None, advance=speed * flight_s, lift=lift,
-                      **{f"hip_{f}": 40, f"knee_{f}": 55, f"hip_{b}": -15, f"knee_{b}": 75,
-                         f"sh_{b}": arm(flight_s), f"sh_{f}": 2 * ARM_MID_DEG - arm(flight_s),
-                         **arms}), flight_s,
+        return Step(P(None, advance=RUN_SWEEP_SPEED * pace * phase_s,
+                      lift=lift * (full if speeding_up else pace), pitch=pitch,
+                      **{f"hip_{f}": 35 * pace, f"knee_{f}": 35, f"hip_{b}": -15 * pace,
+                         f"knee_{b}": 60, **swing_arms(b, f, phase_s), **arms}), phase_s,
                     f"Both feet are off the ground in the flight phase, the {front} knee "
                     f"drives forward and the rear heel folds up")
 
-    def land(front: str) -> Step:
+    def land(front: str, pace: float, pitch: float, dt: float = phase_s) -> Step:
         f, b = front[0], ("r" if front == "left" else "l")
-        t = flight_s + land_s
-        return Step(P(None, advance=speed * land_s, **{f"hip_{f}": 26, f"knee_{f}": 22,
-                                                        f"ankle_{f}": 5, f"hip_{b}": 5,
-                                                        f"knee_{b}": 95, f"sh_{b}": arm(t),
-                                                        f"sh_{f}": 2 * ARM_MID_DEG - arm(t),
-                                                        **arms}), land_s,
-                    f"Running: the {front} foot lands under the body, the knee bent to absorb "
-                    f"the landing, the rear heel folded up; the arms pump opposite to the legs")
+        return Step(P(None, advance=RUN_SWEEP_SPEED * pace * dt, pitch=pitch,
+                      **{f"hip_{f}": 28 * pace, f"knee_{f}": 14, f"ankle_{f}": 5,
+                         f"hip_{b}": -8 * pace, f"knee_{b}": 90,
+                         **swing_arms(b, f, 2 * phase_s), **arms}), dt,
+                    f"Running: the {front} foot lands a little ahead of the body, the knee "
+                    f"slightly bent, the rear heel folded up; the arms pump opposite to the legs")
 
-    def push(front: str, dt: float = stance_s) -> Step:
+    def mid(front: str, pace: float, pitch: float, short: float) -> Step:
         f, b = front[0], ("r" if front == "left" else "l")
-        return Step(P(front, **{f"hip_{f}": -30, f"knee_{f}": 12, f"ankle_{f}": -25,
-                                f"hip_{b}": 45, f"knee_{b}": 80, f"sh_{f}": arm(0.0),
-                                f"sh_{b}": 2 * ARM_MID_DEG - arm(0.0), **arms}), dt,
+        return Step(P(front, pitch=pitch, **{f"hip_{f}": 20 - 9 * short, f"knee_{f}": 40,
+                                             f"ankle_{f}": 0, f"hip_{b}": 22 * pace,
+                                             f"knee_{b}": 100, **swing_arms(b, f, 3 * phase_s),
+                                             **arms}), phase_s,
+                    f"Mid-stance: the body passes over the flat {front} foot, its knee bent "
+                    f"most, as the other leg swings through folded")
+
+    def push(front: str, pace: float, pitch: float, short: float) -> Step:
+        f, b = front[0], ("r" if front == "left" else "l")
+        return Step(P(front, pitch=pitch, **{f"hip_{f}": -20 * pace, f"knee_{f}": 10 + 20 * short,
+                                             f"ankle_{f}": -25, f"hip_{b}": 45 * pace,
+                                             f"knee_{b}": 80, **swing_arms(f, b, 0.0),
+                                             **arms}), phase_s,
                     f"The {front} leg extends behind and pushes off from the toes while the "
                     f"other thigh drives forward and up")
 
-    steps: list[Step] = [push("left", 0.45)]
-    stance = "left"
-    for i in range(RUN_STEPS):
-        front = "right" if stance == "left" else "left"
-        steps += [flight(front), land(front)]
-        if i < RUN_STEPS - 1:
-            steps.append(push(front))
-        stance = front
-    # Braking (a runner stops over a step, not on the landing foot): the last stance carries
-    # the body over the landing foot while the rear leg swings through, the rear heel touches
-    # down ahead, and the other foot lifts to close beside it.
-    s, r = stance[0], ("r" if stance == "left" else "l")
-    other = "right" if stance == "left" else "left"
+    paces = tuple(full * p for p in (*RUN_START_PACE, *(1.0,) * RUN_STEPS, *RUN_STOP_PACE))
+    # The pace at each keyframe of the steps (four a step, changing linearly from a step's to
+    # the next's), and the lean at each from its change over the next step: a lean that
+    # jumped from step to step turned the body about its anchored foot and jerked the pelvis
+    # back 0.1 m.
+    after = (*paces[1:], paces[-1] / 2)  # the braking step: half the last step
+    at = np.concatenate([np.linspace(a, b, 4, endpoint=False)
+                         for a, b in zip(paces, after, strict=True)])
+    ahead = np.concatenate([at[4:], np.full(4, after[-1])])
+    lean = np.clip(RUN_LEAN_PER_PACE * (ahead - at), -RUN_LEAN_MAX_DEG, RUN_LEAN_MAX_DEG)
+    # Run initiation: lean onto the left foot while the right knee comes up, and a short first
+    # step.
+    steps: list[Step] = [
+        Step(P("left", pitch=float(lean[0]) / 2, **{"hip_r": 30, "knee_r": 60, "ankle_r": 5,
+                                                     "hip_l": -START_LEAN_DEG, "knee_l": 10,
+                                                     "sh_l": 25, "sh_r": -20, **arms}), 0.45,
+             "The humanoid leans forward onto the left foot and the right knee comes up to "
+             "start running")]
+    front = "right"
+    steps.append(land(front, paces[0], float(lean[0]), 0.2))
+    for i, pace in enumerate(paces):
+        nxt = "left" if front == "right" else "right"
+        k = 4 * i
+        up = after[i] >= pace  # speeding up (or at full pace)
+        short = (1 - float(at[k]) / full if up else 0.0,
+                 1 - float(at[k + 1]) / full if up else 0.0)
+        steps += [mid(front, float(at[k]), float(lean[k]), short[0]),
+                  push(front, float(at[k + 1]), float(lean[k + 1]), short[1]),
+                  apex(nxt, float(at[k + 2]), float(lean[k + 2]), up),
+                  land(nxt, float(at[k + 3]), float(lean[k + 3]))]
+        front = nxt
+    # Braking (a runner stops over a step, not on the landing foot): after the slower last
+    # steps the body passes over the last landing foot while the rear leg swings through,
+    # the rear heel touches down a step as short as the last ahead, and the other foot lifts
+    # to close.
+    s, r = front[0], ("r" if front == "left" else "l")
+    other = "right" if front == "left" else "left"
+    last = paces[-1] / full
     steps += [
-        Step(P(stance, **{f"hip_{s}": -8, f"knee_{s}": 15, f"hip_{r}": 30, f"knee_{r}": 60,
-                          f"ankle_{r}": 5, "elb_l": 70, "elb_r": 70, "spine": 6}), 0.2,
-             f"The body slows down over the {stance} foot while the {other} leg swings "
-             "through"),
-        Step(P(stance, **{f"hip_{r}": 20, f"knee_{r}": 4, f"ankle_{r}": 8, f"hip_{s}": -15,
-                          f"knee_{s}": 14, f"ankle_{s}": -10, "elb_l": 40, "elb_r": 40,
-                          "spine": 4}), 0.2,
-             f"The {other} heel touches the ground ahead, braking"),
+        mid(front, paces[-1], float(lean[-1]), 0.0),
+        Step(P(front, **{f"hip_{r}": 30 * last, f"knee_{r}": 5, f"ankle_{r}": 8,
+                         f"hip_{s}": -20 * last, f"knee_{s}": 10, f"ankle_{s}": -20 * last,
+                         "elb_l": 40, "elb_r": 40, "spine": 4}), 0.15,
+             f"The {other} heel touches the ground a short step ahead, braking"),
         Step(P(other, **{f"hip_{s}": 12, f"knee_{s}": 25, f"ankle_{s}": 12, f"hip_{r}": 8,
-                         f"knee_{r}": 3, "elb_l": 15, "elb_r": 15, "spine": 3}), 0.3,
-             f"The body comes to rest over the {other} foot while the {stance} foot lifts to "
+                         f"knee_{r}": 3, "elb_l": 15, "elb_r": 15, "spine": 3}), 0.25,
+             f"The body comes to rest over the {other} foot while the {front} foot lifts to "
              "come forward"),
         Step(P(other, hip_l=-1, hip_r=-1), 0.4,
              "The lifted foot closes beside the standing one and the humanoid stands upright"),
@@ -447,7 +518,8 @@ MOTIONS: tuple[Motion, ...] = (
          Step(P("left"), 0.5, "The right foot returns to the ground beside the left")),),
         "a right front kick"),
     Motion("jump", r"jump|\bhop|leap", (_jump(),), "crouch, take off, flight, landing"),
-    Motion("run", r"\brun|\bjog|sprint|dash", (_run(),), "two running strides"),
+    Motion("run", r"\brun|\bjog|sprint|dash", (_run(),),
+           "a run from standing: three steps to speed up, three full ones, three to stop"),
     Motion("walk", r"walk|stroll|march|\bstep|strut|stride|wander|\bpace", (_walk(),),
            "two walking cycles forward, then the feet close"),
     Motion("squat", r"squat|crouch|knee bend|deep knee", (
