@@ -175,6 +175,7 @@ def gait(clip: Clip) -> GaitMetrics:
     ix = SKELETON.index
     n = c.num_frames
     strikes = foot_strikes(c)
+    step = np.linalg.norm(np.diff(c.root_pos[:, :2], axis=0), axis=1)  # per frame (m)
     cadence = bob = cruise = None
     lo, hi = 0, n
     if len(strikes) >= 3:
@@ -182,11 +183,9 @@ def gait(clip: Clip) -> GaitMetrics:
         bob = float(np.median([np.ptp(c.root_pos[a:b + 1, 2])
                                for a, b in zip(strikes[:-1], strikes[1:], strict=True)]))
         lo, hi = strikes[0], strikes[-1] + 1
-        step = np.linalg.norm(np.diff(c.root_pos[:, :2], axis=0), axis=1)
         cruise = float(max(step[a:b].sum() / (b - a)
                            for a, b in zip(strikes[:-2], strikes[2:], strict=True)) * c.fps)
-    speed = float(np.linalg.norm(np.diff(c.root_pos[lo:hi, :2], axis=0), axis=1).mean()
-                  * c.fps) if hi - lo > 1 else 0.0
+    speed = float(step[lo:hi - 1].mean() * c.fps) if hi - lo > 1 else 0.0
     lateral = j[:, ix["left_hip"]] - j[:, ix["right_hip"]]
     lateral[:, 2] = 0.0
     forward = np.cross(lateral, np.array([0.0, 0.0, 1.0]))
