@@ -11,10 +11,12 @@ repairs a clip in four passes, all in the MuJoCo world frame (Z up, metres):
    :data:`PLANT_SLIDE_M` apart, plant it for the whole interval between them. Frames where it
    is low and slower than :data:`PLANT_SPEED_M_S` are planted too (clips without keyframes).
    Frames where the whole body is more than :data:`AIRBORNE_CLEARANCE_M` above the surface
-   (a flight phase) are never planted: a jump stays a jump. These thresholds are a keyframe
-   clip's; :class:`ContactRules` holds them, and :data:`MOCAP_RULES` are those of a retargeted
-   capture, whose standing feet may float: down within 10 cm and still (3-D speed), in flight
-   only above that, its feet kept on their own path and not flattened when on their toes.
+   (a flight phase) are never planted: a jump stays a jump; nor is a foot whose toes point
+   up more than :data:`TOES_UP_MAX_DEG` (a lying body's heel). These thresholds
+   are a keyframe clip's; :class:`ContactRules` holds them, and :data:`MOCAP_RULES` are those
+   of a retargeted capture, whose standing feet may float: down within 10 cm and still (3-D
+   speed), in flight only above that, its feet kept on their own path and not flattened
+   when on their toes.
 2. **Lift the body** where a part that is no end effector (a knee, the pelvis) is under the
    surface: the root rises by a smooth bump that covers the deficit (no pop).
 3. **Plant** by IK on the limb (:class:`~freemotion.body.ik.PositionIK` on the hip and knee, or
@@ -79,6 +81,12 @@ MIN_RUN_FRAMES = 2
 #: taller object (a table top, a backrest), not in it: it is neither planted on that surface
 #: nor lifted out of it (m).
 SURFACE_DEPTH_M = 0.12
+#: A foot whose toes point up more than this above the level (degrees, heel to toe tip) is
+#: never planted: the body lies or reclines on its heel, and flattening the foot would turn it
+#: into the surface and lift the body. The builtin catalogue's planted feet point their toes
+#: up 25° at most (a heel strike); its lying body's 88°. (A foot pointing its toes down as it
+#: steps down onto a lower stone is planted, and flattened, as before.)
+TOES_UP_MAX_DEG = 45.0
 #: Deficits (under the surface, or a planted limb short of its target) smaller than this are
 #: left alone: IK tolerance, not a defect (m).
 CLEAR_TOL_M = 0.001
@@ -105,6 +113,8 @@ class ContactRules:
     #: a foot whose sole is tilted more than this from level (degrees) is not planted flat (a
     #: captured foot on its toes or its edge stays as it was)
     flat_max_tilt_deg: float = 180.0
+    #: a foot whose toes point up more than this (degrees) is not planted (a lying body's heel)
+    toes_up_max_deg: float = TOES_UP_MAX_DEG
 
 
 #: Rules for retargeted motion capture: a foot standing still (3-D speed: a take-off rises
@@ -194,6 +204,21 @@ class _Geometry:
         z, xy = self.lowest(pose)
         c = z - surface(xy)
         return np.where(c < -SURFACE_DEPTH_M, np.inf, c)
+
+
+def surface_clearance(km: KinematicModel, pose: Pose,
+                      surface: Surface | None = None) -> dict[str, float]:
+    """Per body (skeleton joint name) the height (m) of its geometry's lowest point above the
+    surface under it in ``pose``: negative inside the surface, +inf where it is beside or under
+    a taller object (:data:`SURFACE_DEPTH_M`)."""
+    geo = _Geometry(km)
+    clear = geo.clearance(pose, surface or _flat_ground)
+    body_of = {int(km.layout.body_ids[SKELETON.index[n]]): n for n in SKELETON.names}
+    out: dict[str, float] = {}
+    for g, c in zip(geo.geoms, clear, strict=True):
+        name = body_of[int(km.model.geom_bodyid[g])]
+        out[name] = min(out.get(name, np.inf), float(c))
+    return out
 
 
 def airborne_keyframes(poses: Sequence[Pose], surface: Surface | None = None,
@@ -310,11 +335,13 @@ def detect_contacts(clip: Clip, surface: Surface | None = None,
             speed[1:] = step
             speed[:-1] = np.maximum(speed[:-1], step)
         planted = low & (speed < rules.plant_speed_m_s)
-        if eff.flat and rules.flat_max_tilt_deg < 180.0:
-            planted &= _sole_tilt_deg(clip, eff) <= rules.flat_max_tilt_deg
         for a, b in zip(keys[:-1], keys[1:], strict=True):
             if low[a] and low[b] and np.linalg.norm(xy[b] - xy[a]) < PLANT_SLIDE_M:
                 planted[a:b + 1] = True
+        if eff.flat and rules.flat_max_tilt_deg < 180.0:
+            planted &= _sole_tilt_deg(clip, eff) <= rules.flat_max_tilt_deg
+        if eff.flat:
+            planted &= _toes_up_deg(clip, eff) <= rules.toes_up_max_deg
         planted &= ~airborne
         out[eff.joint] = _tidy(planted, airborne)
     return out
@@ -566,6 +593,15 @@ def _sole_tilt_deg(clip: Clip, eff: Effector) -> np.ndarray:
     rots = _world_rotations([clip.pose(f) for f in range(clip.num_frames)], eff.joint)
     up = rots @ level.T[:, 2]
     return np.degrees(np.arccos(np.clip(up[:, 2], -1.0, 1.0)))
+
+
+def _toes_up_deg(clip: Clip, eff: Effector) -> np.ndarray:
+    """(T,) elevation (degrees) of foot ``eff``'s heel-to-toe-tip line above the level, per
+    frame: positive with the toes up."""
+    heel, toe = _sole_pivots(shared_kinematics(), [eff])[eff.joint]
+    rots = _world_rotations([clip.pose(f) for f in range(clip.num_frames)], eff.joint)
+    along = rots @ (toe - heel)
+    return np.degrees(np.arcsin(np.clip(along[:, 2] / np.linalg.norm(along, axis=1), -1, 1)))
 
 
 def _rest_sole_offsets(km: KinematicModel, geo: _Geometry,

@@ -36,7 +36,7 @@ import numpy as np
 
 from freemotion.body.mjcf import ModelParts
 from freemotion.errors import InputError
-from freemotion.physics.geometry import SceneGeometry
+from freemotion.physics.geometry import SCENE_PREFIX, SceneGeometry
 
 if TYPE_CHECKING:
     from freemotion.physics.sim import BodyState
@@ -236,6 +236,15 @@ class Scene:
     def targets(self) -> dict[str, np.ndarray]:
         """Named contact target points (world, m): ``stone3``, ``chair0/seat`` …"""
         return self.geometry.targets
+
+    @property
+    def object_geoms(self) -> tuple[str, ...]:
+        """MuJoCo names of the geoms of the scene's objects (those with a contact target
+        ``<object>/<part>``: a chair, a bed, a box on a table and its table), not of the ground
+        the body walks on (floor, terrain, stepping stones)."""
+        objects = {k.split("/")[0] for k in self.targets if "/" in k}
+        return tuple(f"{SCENE_PREFIX}{p.name}" for p in self.geometry.primitives
+                     if p.name.split("_")[0] in objects)
 
     def height(self, xy: np.ndarray) -> np.ndarray:
         """(N,) ground height under each (x, y) (m); see :meth:`SceneGeometry.height`."""

@@ -146,7 +146,9 @@ class Simulation:
         self.sensor_com_vel = int(self.model.sensor(COM_VEL_SENSOR).adr[0])
         # The character's geoms: those of its skeleton bodies (the scene's are on other bodies).
         own = np.isin(self.model.geom_bodyid, self.layout.body_ids)
-        self._body_geom_set = {int(g) for g in np.flatnonzero(own)}
+        #: ids of the character's geoms
+        self.body_geoms: tuple[int, ...] = tuple(int(g) for g in np.flatnonzero(own))
+        self._body_geom_set = set(self.body_geoms)
 
     # --- state in ------------------------------------------------------------------------
     def reset(self, pose: Pose | None = None) -> None:

@@ -1,8 +1,8 @@
 """A reference clip resampled at the simulation rate, and the tracking loop trackers share.
 
 :class:`Reference` holds, for every simulation step ``s`` (time ``s * timestep``), the
-reference ``qpos``/``qvel``, the 24 body positions and the centre of mass (position and velocity),
-so costs compare like with like. The
+reference ``qpos``/``qvel``, the 24 body positions, the centre of mass (position and velocity)
+and which bodies touch a scene object (a chair, a bed, a box), so costs compare like with like. The
 control window ``w`` covers steps ``w * n .. (w + 1) * n`` (``n`` = substeps per control step);
 its nominal PD targets are the reference hinge angles at the window's end.
 
@@ -26,6 +26,10 @@ from freemotion.physics.scene import Scene
 from freemotion.physics.sim import Simulation, SimulationDiverged, clip_qvel, divergence_reason
 from freemotion.tracking.base import Progress, TrackResult
 from freemotion.tracking.metrics import FAIL_DISTANCE
+
+#: A reference body within this distance (m) of a scene object touches it
+#: (:attr:`Reference.object_contact`): a hand on a box, the pelvis on a seat, the back on a bed.
+OBJECT_CONTACT_M = 0.02
 
 
 def resample(clip: Clip, times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -85,6 +89,34 @@ class Reference:
         # Sim step of each reference frame.
         self.frame_steps = np.minimum(np.round(np.arange(clip.num_frames) / clip.fps / self.dt)
                                       .astype(int), total)
+        self.object_contact = self._object_contacts(data)
+
+    def _object_contacts(self, data: mujoco.MjData) -> np.ndarray:
+        """(steps + 1, 24) whether each body's geometry is within :data:`OBJECT_CONTACT_M` of a
+        scene object's (:attr:`Scene.object_geoms`) in the reference, per simulation step
+        (measured at the clip's frames, each frame's answer held to the next)."""
+        m, lay = self.sim.model, self.sim.layout
+        out = np.zeros((len(self.qpos), len(lay.body_ids)), dtype=bool)
+        objects = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, n)
+                   for n in self.scene.object_geoms]
+        if not objects:
+            return out
+        body_of = {int(b): i for i, b in enumerate(lay.body_ids)}
+        pairs = [(body_of[int(m.geom_bodyid[g])], g) for g in self.sim.body_geoms
+                 if int(m.geom_bodyid[g]) in body_of]
+        fromto = np.zeros(6)
+        at_frame = np.zeros((len(self.frame_steps), len(lay.body_ids)), dtype=bool)
+        for f, s in enumerate(self.frame_steps):
+            data.qpos[:] = self.qpos[s]
+            mujoco.mj_kinematics(m, data)
+            for i, g in pairs:
+                if not at_frame[f, i] and min(
+                        mujoco.mj_geomDistance(m, data, g, o, OBJECT_CONTACT_M, fromto)
+                        for o in objects) < OBJECT_CONTACT_M:
+                    at_frame[f, i] = True
+        frame_of_step = np.searchsorted(self.frame_steps, np.arange(len(self.qpos)),
+                                        side="right") - 1
+        return at_frame[np.clip(frame_of_step, 0, len(at_frame) - 1)]
 
     def window_targets(self, window: int, count: int) -> np.ndarray:
         """(count, 23, 3) nominal PD targets of windows ``window …``: the reference hinge angles

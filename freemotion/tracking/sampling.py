@@ -17,7 +17,8 @@ At every control window (20 Hz) the tracker
    per thread), PD targets held for each 1/20 s window;
 4. scores each rollout by tracking cost against the reference at every simulation step
    (:class:`CostWeights`: world and root-relative body positions, pelvis position, height,
-   orientation and velocity, centre of mass and its velocity, feet, hinge angles) and commits
+   orientation and velocity, centre of mass and its velocity, feet, hinge angles, the bodies
+   that touch a scene object) and commits
    the best plan's first window (or, with ``temperature`` > 0, a softmax-weighted average).
 
 When the character ends a window far from the reference while the reference is on the ground
@@ -107,6 +108,10 @@ class CostWeights:
     # builtin walk the tracked torso ended 36° off without them, 14° with them (docs/tracking.md).
     torso: float = 1.0  # orientation error angle of the upper chest (rad; :data:`TORSO_FRAME`)
     head: float = 2.0  # |head's horizontal offset from the pelvis − the reference's| (m)
+    # A scene task's contact is its point: the bodies that touch a scene object in the
+    # reference (a hand on a box, the pelvis on a seat, the back on a bed) are held to their
+    # places harder than the rest (bench/results/2026-12-24-lie-on-the-bed.md).
+    objects: float = 3.0  # mean world error of the bodies touching an object (m; Reference)
     fall: float = 10.0  # added per step when the mean body error exceeds 0.35 m
 
 
@@ -245,6 +250,8 @@ class _Planner:
         self.torso_frame = tuple(SKELETON.index[n] for n in TORSO_FRAME)
         self.ref_torso = body_frames(ref.body_pos, self.torso_frame)  # once per clip
         self.head = SKELETON.index["head"]
+        self.object_contact = (ref.object_contact if cfg.weights.objects
+                               and bool(ref.object_contact.any()) else None)
         self.std = cfg.noise * (noise_scale() if cfg.per_joint_noise else np.ones((23, 3)))
         self.offsets = (cfg.feedforward * feedforward_at_steps(ref) if cfg.feedforward
                         else None)
@@ -441,6 +448,10 @@ class _Planner:
              + wts.body_pos * d_world + wts.body_local * d_local + wts.root_pos * err[:, :, 0]
              + wts.root_height * dh + wts.root_rot * drot + wts.joints * dj + wts.root_vel * dv
              + wts.feet * err[:, :, self.feet].mean(-1) + wts.fall * (d_world > 0.35))
+        if self.object_contact is not None:
+            touching = self.object_contact[steps]  # S, 24
+            c = c + wts.objects * ((err * touching[None]).sum(-1)
+                                   / np.maximum(touching.sum(-1), 1)[None])
         torso = head = None
         if wts.torso or self.accepting:
             torso = frames_angle(body_frames(pos, self.torso_frame), self.ref_torso[steps][None])

@@ -106,3 +106,22 @@ def test_a_hand_resting_on_a_surface_is_planted_and_kept():
     clean, _ = clean_contacts(stand, surface)
     wrist = clean.joint_positions()[:, SKELETON.index["right_wrist"]]
     assert np.linalg.norm(wrist - wrist[0], axis=1).max() <= 0.005
+
+
+def test_a_lying_body_keeps_its_toes_up_feet_and_its_height():
+    """A body lying on its back rests on its heels, toes up: such a foot is not planted (a
+    planted foot is turned flat, which would turn it into the ground and lift the body)."""
+    km = shared_kinematics()
+    lying = Pose.standing()
+    # pitched 88° backward about the body's left (+Y): lying along -X, face up
+    lying.root_quat = np.array([np.cos(np.radians(-44.0)), 0.0, np.sin(np.radians(-44.0)), 0.0])
+    lying.root_pos[2] -= km.lowest_point(lying)
+    clip = interpolate_keyframes([lying, lying], [0.5])
+    planted = detect_contacts(clip)
+    assert not planted["left_ankle"].any() and not planted["right_ankle"].any()
+    clean, report = clean_contacts(clip)
+    np.testing.assert_allclose(clean.root_pos, clip.root_pos, atol=1e-3)
+    ankle = SKELETON.index["left_ankle"]
+    np.testing.assert_allclose(km.body_rotations(clean.pose(5))[ankle],
+                               km.body_rotations(clip.pose(5))[ankle], atol=1e-3)
+    assert report.residual_penetration_m <= CLEAR_TOL_M

@@ -27,3 +27,12 @@ def random_keyframe_clip(seed: int, step_xy: tuple[float, float],
                 [3, 0, 1, 2]]
         keys.append(p)
     return interpolate_keyframes(keys, [0.3, 0.4, 0.3])
+
+
+def held_last_frame(clip: Clip, seconds: float) -> Clip:
+    """``clip``'s last pose held still for ``seconds`` (a clip of that length)."""
+    n = int(seconds * clip.fps) + 1
+    last = clip.num_frames - 1
+    return Clip(clip.fps, np.repeat(clip.root_pos[last:], n, axis=0),
+                np.repeat(clip.root_quat[last:], n, axis=0),
+                np.repeat(clip.angles[last:], n, axis=0))

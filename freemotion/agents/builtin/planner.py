@@ -229,8 +229,9 @@ class BuiltinPlanner(ChatModel):
         if jitter != 1.0:
             from dataclasses import replace
 
-            steps = [Step(replace(s.posture, angles={k: v * jitter for k, v in
-                                                      s.posture.angles.items()}),
+            steps = [s if s.posture.exact else
+                     Step(replace(s.posture, angles={k: v * jitter for k, v in
+                                                     s.posture.angles.items()}),
                           s.interval_s, s.general) for s in steps]
         poses, prev, heading = [], self._start_pose(start), start[2]
         for s in steps:

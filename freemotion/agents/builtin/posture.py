@@ -71,6 +71,9 @@ class Posture:
     feet_follow: bool = False
     #: ``((joint, (x, y, z)), …)``: absolute agent-frame targets (m), see the module docstring.
     place: tuple[tuple[str, tuple[float, float, float]], ...] = ()
+    #: the angles rest the body on a surface (seated, lying): the planner's sampled variants
+    #: keep them as they are (varied by a few degrees, the thighs sank into a seat)
+    exact: bool = False
 
     def get(self, name: str) -> float:
         return float(self.angles.get(name, 0.0))

@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import math
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import numpy.typing as npt
@@ -87,6 +87,10 @@ THIGH_ON_SEAT = 0.3
 #: … and the ankles at least this far in front of the seat's front edge (m), the shins clear
 #: of a seat that goes down to the floor (a sofa's base).
 SIT_FEET_BEYOND_EDGE = 0.22
+#: … and a foot that cannot reach the floor hangs at least this far above its standing height
+#: (m): above the contact clean-up's plant clearance (3 cm, ``motion.contacts``), which would
+#: take a foot hanging lower for one on the floor and pull it down, the thighs into the seat.
+SEATED_FOOT_HANG = 0.04
 #: A seat's back is taken to stand this far (m) behind the seat as deep as its front edge is
 #: ahead of the seat point.
 SEAT_BACK = 0.1
@@ -102,6 +106,8 @@ SHOULDER_SIDE = 0.17
 HEAD_TO_PELVIS = 0.58
 EDGE_IN = 0.18
 PILLOW_IN = 0.2
+#: … and the body pauses this long (s) seated with the legs on the mattress before lying back.
+LIE_PAUSE_S = 0.3
 #: The way to an object (:func:`route`) keeps this much free space (m) around its
 #: :class:`Footprint` until the last stretch in to the stand point; an object whose size the
 #: text does not give is taken as a square of half side :data:`OBJECT_RADIUS` (m).
@@ -450,14 +456,16 @@ class Walker:
 def _seated_ankle(ankle: np.ndarray, seat: np.ndarray, front: np.ndarray) -> np.ndarray:
     """Where a planted ``ankle`` goes once the body sits with level thighs on ``seat`` (its
     top point, facing ``front``): on the floor where the shin reaches it, else hanging as low
-    as the shin reaches. A seat higher than the lower leg is long (the hips 0.065 m above it,
-    shins 0.415 m, ankles 0.081 m high: above 0.43 m) leaves the feet off the floor, or the
-    thighs would slope down into the seat's front edge."""
+    as the shin reaches, and at least :data:`SEATED_FOOT_HANG` up. A seat higher than the
+    lower leg is long (the hips 0.065 m above it, shins 0.415 m, ankles 0.081 m high: above
+    0.43 m) leaves the feet off the floor, or the thighs would slope down into the seat's
+    front edge."""
     hip_y = seat[1] + THIGH_RADIUS
     ahead = float((ankle - seat) @ front) - THIGH_M  # the shin's horizontal reach, from the knee
     drop = math.sqrt(max(SHANK_M ** 2 - max(ahead, 0.0) ** 2, 0.0))
     out = ankle.copy()
-    out[1] = max(ankle[1], hip_y - drop)
+    if hip_y - drop > ankle[1]:  # the feet hang: clearly, not as if almost on the floor
+        out[1] = max(hip_y - drop, ankle[1] + SEATED_FOOT_HANG)
     return out
 
 
@@ -476,6 +484,15 @@ def _sit(hint: TaskHint, w: Walker) -> None:
                            front, ((edge + reach_back + SEAT_BACK) / 2, half_w))
     way = route(w.path, stand, front, seat_print)
     w.walk_to(stand, h, via=way[:-1])
+    _sit_down(w, seat, front, "the seat", rest=True)
+
+
+def _sit_down(w: Walker, seat: np.ndarray, front: np.ndarray, what: str, *,
+              rest: bool) -> None:
+    """Sit from standing onto ``seat`` (the surface point under the pelvis, agent frame),
+    facing ``front``: a crouch that lowers the pelvis back toward it, then seated with level
+    thighs resting on the surface (the pelvis :data:`SEAT_CLEARANCE` above it) and the feet
+    where the shins reach (:func:`_seated_ankle`); with ``rest``, a keyframe seated upright."""
     feet = (("left_ankle", tuple(w.feet["left"])), ("right_ankle", tuple(w.feet["right"])))
     target = seat + np.array([0.0, SEAT_CLEARANCE, 0.0])
     now = w.centre() + np.array([0.0, PELVIS_Y, 0.0])
@@ -484,16 +501,19 @@ def _sit(hint: TaskHint, w: Walker) -> None:
                                  "spine": 25, "sh_l": 30, "sh_r": 30}, anchor=None,
                                 place=(("pelvis", tuple(half)),) + feet), 0.8,
                         "The humanoid bends the knees and hips, leans forward and lowers the "
-                        "pelvis back toward the seat"))
+                        f"pelvis back toward {what}"))
     sit: dict[str, float] = {"hip_l": 85, "hip_r": 85, "knee_l": 90, "knee_r": 90,
                              "sh_l": 15, "sh_r": 15, "elb_l": 30, "elb_r": 30}
     seated_feet = tuple((name, tuple(_seated_ankle(np.array(p), seat, front)))
                         for name, p in feet)
-    w.steps.append(Step(Posture({**sit, "spine": 12}, anchor=None,
+    w.steps.append(Step(Posture({**sit, "spine": 12}, anchor=None, exact=True,
                                 place=(("pelvis", tuple(target)),) + seated_feet), 0.9,
-                        "The humanoid sits down with the pelvis on the seat, hands on the thighs"))
-    w.steps.append(Step(Posture(sit, anchor=None, place=(("pelvis", tuple(target)),) + seated_feet),
-                        0.8, "The humanoid sits upright on the seat and rests"))
+                        f"The humanoid sits down with the pelvis on {what}, hands on the "
+                        "thighs"))
+    if rest:
+        w.steps.append(Step(Posture(sit, anchor=None, exact=True,
+                                    place=(("pelvis", tuple(target)),) + seated_feet),
+                            0.8, f"The humanoid sits upright on {what} and rests"))
 
 
 def _reach(hint: TaskHint, w: Walker) -> None:
@@ -530,36 +550,50 @@ def _lie(hint: TaskHint, w: Walker) -> None:
     side = _flat(hint.approach if hint.approach is not None else np.cross(toward, [0, 1.0, 0]))
     half_w = (hint.width or 1.0) / 2
     top = hint.mattress_y if hint.mattress_y is not None else head[1] - 0.1
-    edge = head + HEAD_TO_PELVIS * toward + (half_w - EDGE_IN) * side
+    # Sit on the side edge at the pelvis's place along the bed. The body turns on the seat
+    # without moving it (a seated body cannot slide on a mattress: the plan that shifted the
+    # pelvis 35 % of the way to the middle line while turning lost the tracked pelvis there),
+    # and reaches the middle line as it lies back.
+    seat = head + HEAD_TO_PELVIS * toward + (half_w - EDGE_IN) * side
+    seat[1] = top
     h = heading_of(side)
     length = hint.length or 2.0
     centre = head + (length / 2 - PILLOW_IN) * toward
-    stand = edge + SIT_FEET_AHEAD * side
+    stand = seat + SIT_FEET_AHEAD * side
     way = route(w.path, stand, side, Footprint(centre, toward, (length / 2, half_w)))
     w.walk_to(stand, h, via=way[:-1])
-    feet = (("left_ankle", tuple(w.feet["left"])), ("right_ankle", tuple(w.feet["right"])))
-    seat = np.array([edge[0], top + SEAT_CLEARANCE, edge[2]])
-    w.steps.append(Step(Posture({"hip_l": 80, "hip_r": 80, "knee_l": 90, "knee_r": 90,
-                                 "spine": 15, "sh_l": -20, "sh_r": -20}, anchor=None,
-                                place=(("pelvis", tuple(seat)),) + feet), 1.0,
-                        "The humanoid sits down on the edge of the bed, hands beside the hips"))
-    # Turn on the edge and swing the legs onto the mattress (a yaw only: the animator's pelvis
+    _sit_down(w, seat, side, "the edge of the bed", rest=False)
+    # Turn on the seat and swing the legs onto the mattress (a yaw only: the animator's pelvis
     # command applies one rotation, so the turn and the tilt back are separate keyframes),
-    # shifting the pelvis toward the bed's middle line, then lie back with the head on the
-    # target.
-    inward = head + HEAD_TO_PELVIS * toward + 0.35 * (half_w - EDGE_IN) * side
-    long_sit = np.array([inward[0], top + SEAT_CLEARANCE, inward[2]])
+    # then lie back with the head on the target. Every pose below rests on the bed (MuJoCo's
+    # collision: bench/results/2026-12-24-lie-on-the-bed.md): half-way round the knees are
+    # drawn up so that the feet pass over the mattress's edge (turning the seated legs
+    # straight round swept the shins 11 cm through it), the hands by the thighs; seated, the
+    # legs lie straight on the mattress (hip flexion a little past 90°, feet following the
+    # shins, toes up); lying, the pelvis is on the mattress and the upper back and head are
+    # raised onto the pillow, the head tilted back onto it (level legs and a straight body
+    # sank 4.5 cm into the mattress and 5.5 cm into the pillow, and the contact clean-up
+    # lifted the whole reference that far over the bed the simulated body lay on).
+    on_seat = (("pelvis", tuple(seat + np.array([0.0, SEAT_CLEARANCE, 0.0]))),)
     yaw = wrap(heading_of(toward) - w.heading)
-    w.steps.append(Step(Posture({"hip_l": 85, "hip_r": 85, "knee_l": 10, "knee_r": 10,
-                                 "ankle_l": 0, "ankle_r": 0, "spine": 5, "sh_l": -20,
-                                 "sh_r": -20}, anchor=None, yaw=yaw,
-                                place=(("pelvis", tuple(long_sit)),)), 1.2,
-                        "The humanoid turns on the bed and swings the legs onto the mattress, "
-                        "sitting with the legs stretched toward the foot end"))
-    lie = Posture({"sh_l": 5, "sh_r": 5}, anchor=None, pitch=-88.0, feet_follow=True, lift=top,
-                  place=(("head", (float(head[0]), float("nan"), float(head[2]))),))
+    w.steps.append(Step(Posture({"hip_l": 130, "hip_r": 130, "knee_l": 60, "knee_r": 60,
+                                 "spine": -5, "sh_l": 10, "sh_r": 10}, anchor=None,
+                                yaw=yaw / 2, place=on_seat),
+                        0.6, "The humanoid turns on the bed, drawing the knees up to lift the "
+                        "feet over the mattress"))
+    sitting = Posture({"hip_l": 94, "hip_r": 94, "spine": 5, "sh_l": -20, "sh_r": -20},
+                      anchor=None, yaw=yaw / 2, feet_follow=True, place=on_seat, exact=True)
+    w.steps.append(Step(sitting, 0.7, "The humanoid turns on the bed and swings the legs onto "
+                        "the mattress, sitting with the legs stretched toward the foot end"))
+    # A pause seated before lying back: every angle comes to rest, so the hips straighten as
+    # the pelvis tilts back (the knees carried on down from the swing, 12 cm into the mattress).
+    w.steps.append(Step(replace(sitting, yaw=0.0), LIE_PAUSE_S,
+                        "The humanoid sits still on the bed, legs stretched"))
+    lie = Posture({"sh_l": 5, "sh_r": 5, "hip_l": 3, "hip_r": 3, "spine": 24, "chest": -10,
+                   "neck": -35}, anchor=None, pitch=-88.0, feet_follow=True, lift=top,
+                  place=(("head", (float(head[0]), float("nan"), float(head[2]))),), exact=True)
     w.steps.append(Step(lie, 1.2, "The pelvis tilts 88 degrees backward: the humanoid lies "
-                        "back on the bed, head on the pillow, legs straight"))
+                        "back on the bed, upper back and head on the pillow, legs straight"))
     # The tilt sentence is read as a rotation from the current posture: said once only.
     w.steps.append(Step(lie, 0.8, "The humanoid rests lying on its back on the bed"))
 
