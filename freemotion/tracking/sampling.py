@@ -17,8 +17,8 @@ At every control window (20 Hz) the tracker
    per thread), PD targets held for each 1/20 s window;
 4. scores each rollout by tracking cost against the reference at every simulation step
    (:class:`CostWeights`: world and root-relative body positions, pelvis position, height,
-   orientation and velocity, centre of mass and its velocity, feet, hinge angles, the bodies
-   that touch a scene object) and commits
+   orientation and velocity, centre of mass and its velocity, feet, hinge angles; optionally
+   the bodies that touch a scene object) and commits
    the best plan's first window (or, with ``temperature`` > 0, a softmax-weighted average).
 
 When the character ends a window far from the reference while the reference is on the ground
@@ -108,10 +108,11 @@ class CostWeights:
     # builtin walk the tracked torso ended 36° off without them, 14° with them (docs/tracking.md).
     torso: float = 1.0  # orientation error angle of the upper chest (rad; :data:`TORSO_FRAME`)
     head: float = 2.0  # |head's horizontal offset from the pelvis − the reference's| (m)
-    # A scene task's contact is its point: the bodies that touch a scene object in the
-    # reference (a hand on a box, the pelvis on a seat, the back on a bed) are held to their
-    # places harder than the rest (bench/results/2026-12-24-lie-on-the-bed.md).
-    objects: float = 3.0  # mean world error of the bodies touching an object (m; Reference)
+    # The bodies that touch a scene object in the reference (a hand on a box, the pelvis on a
+    # seat, the back on a bed) held to their places harder than the rest. Off: at 3 per m the
+    # reach's contact error fell 0.035 -> 0.030 m, but a sofa sit and CMU 143_18 on its chair
+    # lost the head bound (bench/results/2026-12-24-lie-on-the-bed.md).
+    objects: float = 0.0  # mean world error of the bodies touching an object (m; Reference)
     fall: float = 10.0  # added per step when the mean body error exceeds 0.35 m
 
 

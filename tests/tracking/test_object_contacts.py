@@ -17,6 +17,9 @@ from freemotion.tasks.hsi import hsi_cases
 from freemotion.tracking.reference import Reference
 from freemotion.tracking.sampling import CostWeights, SamplingConfig, _Planner
 
+#: The weight the option was measured at (it is off by default).
+OBJECTS = 3.0
+
 
 def _seated() -> tuple[Clip, Scene]:
     case = next(c for c in hsi_cases("sit", 6) if c.meta["object_kind"] == "chair")
@@ -41,7 +44,7 @@ def test_the_object_cost_weighs_the_touching_bodies_only():
     clip, scene = _seated()
     ref = Reference(clip, scene)
     step0 = len(ref.qpos) - 1 - 12
-    planner = _Planner(ref, SamplingConfig())
+    planner = _Planner(ref, SamplingConfig(weights=CostWeights(objects=OBJECTS)))
     plain = _Planner(ref, SamplingConfig(weights=CostWeights(objects=0.0)))
     sens = np.zeros((1, 12, ref.sim.model.nsensordata))  # the rollout's sensors
     m = ref.sim.model
@@ -54,7 +57,7 @@ def test_the_object_cost_weighs_the_touching_bodies_only():
         state[0, k, 1:1 + m.nq] = ref.qpos[s]
     extra = planner._cost(state, sens, step0)[0] - plain._cost(state, sens, step0)[0]
     touching = ref.object_contact[steps]
-    expected = CostWeights().objects * 0.05 / touching.sum(-1)  # the pelvis touches
+    expected = OBJECTS * 0.05 / touching.sum(-1)  # the pelvis is one of the touching bodies
     np.testing.assert_allclose(extra, expected.mean(), rtol=1e-6)
     planner.close()
     plain.close()
