@@ -206,21 +206,6 @@ class _Geometry:
         return np.where(c < -SURFACE_DEPTH_M, np.inf, c)
 
 
-def surface_clearance(km: KinematicModel, pose: Pose,
-                      surface: Surface | None = None) -> dict[str, float]:
-    """Per body (skeleton joint name) the height (m) of its geometry's lowest point above the
-    surface under it in ``pose``: negative inside the surface, +inf where it is beside or under
-    a taller object (:data:`SURFACE_DEPTH_M`)."""
-    geo = _Geometry(km)
-    clear = geo.clearance(pose, surface or _flat_ground)
-    body_of = {int(km.layout.body_ids[SKELETON.index[n]]): n for n in SKELETON.names}
-    out: dict[str, float] = {}
-    for g, c in zip(geo.geoms, clear, strict=True):
-        name = body_of[int(km.model.geom_bodyid[g])]
-        out[name] = min(out.get(name, np.inf), float(c))
-    return out
-
-
 def airborne_keyframes(poses: Sequence[Pose], surface: Surface | None = None,
                        clearance_m: float = AIRBORNE_CLEARANCE_M) -> np.ndarray:
     """(K,) True where a keyframe's whole body is more than ``clearance_m`` above the surface
@@ -338,10 +323,11 @@ def detect_contacts(clip: Clip, surface: Surface | None = None,
         for a, b in zip(keys[:-1], keys[1:], strict=True):
             if low[a] and low[b] and np.linalg.norm(xy[b] - xy[a]) < PLANT_SLIDE_M:
                 planted[a:b + 1] = True
-        if eff.flat and rules.flat_max_tilt_deg < 180.0:
-            planted &= _sole_tilt_deg(clip, eff) <= rules.flat_max_tilt_deg
         if eff.flat:
-            planted &= _toes_up_deg(clip, eff) <= rules.toes_up_max_deg
+            rots = _world_rotations([clip.pose(f) for f in range(n)], eff.joint)
+            if rules.flat_max_tilt_deg < 180.0:
+                planted &= _sole_tilt_deg(rots, eff) <= rules.flat_max_tilt_deg
+            planted &= _toes_up_deg(rots, eff) <= rules.toes_up_max_deg
         planted &= ~airborne
         out[eff.joint] = _tidy(planted, airborne)
     return out
@@ -586,20 +572,18 @@ def _world_rotations(poses: Sequence[Pose], joint: str) -> np.ndarray:
     return np.stack([km.body_rotations(p)[ji] for p in poses])
 
 
-def _sole_tilt_deg(clip: Clip, eff: Effector) -> np.ndarray:
-    """(T,) angle (degrees) between the sole of foot ``eff`` and the level, per frame (the
-    standing pose's foot is level)."""
+def _sole_tilt_deg(rots: np.ndarray, eff: Effector) -> np.ndarray:
+    """(T,) angle (degrees) between the sole of foot ``eff`` and the level, per frame, from the
+    foot body's (T, 3, 3) world rotations (the standing pose's foot is level)."""
     level = _world_rotations([Pose.standing()], eff.joint)[0]
-    rots = _world_rotations([clip.pose(f) for f in range(clip.num_frames)], eff.joint)
     up = rots @ level.T[:, 2]
     return np.degrees(np.arccos(np.clip(up[:, 2], -1.0, 1.0)))
 
 
-def _toes_up_deg(clip: Clip, eff: Effector) -> np.ndarray:
+def _toes_up_deg(rots: np.ndarray, eff: Effector) -> np.ndarray:
     """(T,) elevation (degrees) of foot ``eff``'s heel-to-toe-tip line above the level, per
-    frame: positive with the toes up."""
+    frame, from the foot body's (T, 3, 3) world rotations: positive with the toes up."""
     heel, toe = _sole_pivots(shared_kinematics(), [eff])[eff.joint]
-    rots = _world_rotations([clip.pose(f) for f in range(clip.num_frames)], eff.joint)
     along = rots @ (toe - heel)
     return np.degrees(np.arcsin(np.clip(along[:, 2] / np.linalg.norm(along, axis=1), -1, 1)))
 

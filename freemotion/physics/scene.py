@@ -242,9 +242,9 @@ class Scene:
         """MuJoCo names of the geoms of the scene's objects (those with a contact target
         ``<object>/<part>``: a chair, a bed, a box on a table and its table), not of the ground
         the body walks on (floor, terrain, stepping stones)."""
-        objects = {k.split("/")[0] for k in self.targets if "/" in k}
+        objects = tuple({f"{k.split('/')[0]}_" for k in self.targets if "/" in k})
         return tuple(f"{SCENE_PREFIX}{p.name}" for p in self.geometry.primitives
-                     if p.name.split("_")[0] in objects)
+                     if p.name.startswith(objects))
 
     def height(self, xy: np.ndarray) -> np.ndarray:
         """(N,) ground height under each (x, y) (m); see :meth:`SceneGeometry.height`."""

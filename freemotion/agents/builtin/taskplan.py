@@ -488,11 +488,12 @@ def _sit(hint: TaskHint, w: Walker) -> None:
 
 
 def _sit_down(w: Walker, seat: np.ndarray, front: np.ndarray, what: str, *,
-              rest: bool) -> None:
+              rest: bool) -> np.ndarray:
     """Sit from standing onto ``seat`` (the surface point under the pelvis, agent frame),
     facing ``front``: a crouch that lowers the pelvis back toward it, then seated with level
     thighs resting on the surface (the pelvis :data:`SEAT_CLEARANCE` above it) and the feet
-    where the shins reach (:func:`_seated_ankle`); with ``rest``, a keyframe seated upright."""
+    where the shins reach (:func:`_seated_ankle`); with ``rest``, a keyframe seated upright.
+    Returns the seated pelvis's place."""
     feet = (("left_ankle", tuple(w.feet["left"])), ("right_ankle", tuple(w.feet["right"])))
     target = seat + np.array([0.0, SEAT_CLEARANCE, 0.0])
     now = w.centre() + np.array([0.0, PELVIS_Y, 0.0])
@@ -514,6 +515,7 @@ def _sit_down(w: Walker, seat: np.ndarray, front: np.ndarray, what: str, *,
         w.steps.append(Step(Posture(sit, anchor=None, exact=True,
                                     place=(("pelvis", tuple(target)),) + seated_feet),
                             0.8, f"The humanoid sits upright on {what} and rests"))
+    return target
 
 
 def _reach(hint: TaskHint, w: Walker) -> None:
@@ -562,7 +564,8 @@ def _lie(hint: TaskHint, w: Walker) -> None:
     stand = seat + SIT_FEET_AHEAD * side
     way = route(w.path, stand, side, Footprint(centre, toward, (length / 2, half_w)))
     w.walk_to(stand, h, via=way[:-1])
-    _sit_down(w, seat, side, "the edge of the bed", rest=False)
+    on_seat = (("pelvis", tuple(_sit_down(w, seat, side, "the edge of the bed",
+                                          rest=False))),)
     # Turn on the seat and swing the legs onto the mattress (a yaw only: the animator's pelvis
     # command applies one rotation, so the turn and the tilt back are separate keyframes),
     # then lie back with the head on the target. Every pose below rests on the bed (MuJoCo's
@@ -574,7 +577,6 @@ def _lie(hint: TaskHint, w: Walker) -> None:
     # raised onto the pillow, the head tilted back onto it (level legs and a straight body
     # sank 4.5 cm into the mattress and 5.5 cm into the pillow, and the contact clean-up
     # lifted the whole reference that far over the bed the simulated body lay on).
-    on_seat = (("pelvis", tuple(seat + np.array([0.0, SEAT_CLEARANCE, 0.0]))),)
     yaw = wrap(heading_of(toward) - w.heading)
     w.steps.append(Step(Posture({"hip_l": 130, "hip_r": 130, "knee_l": 60, "knee_r": 60,
                                  "spine": -5, "sh_l": 10, "sh_r": 10}, anchor=None,
