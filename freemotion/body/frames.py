@@ -26,6 +26,8 @@ AGENT_FROM_MJ = MJ_FROM_AGENT.T
 GREEN_ARROW_MJ = MJ_FROM_AGENT @ np.array([1.0, 0.0, 0.0])  # agent +X (the humanoid's left)
 RED_ARROW_MJ = MJ_FROM_AGENT @ np.array([0.0, 0.0, 1.0])  # agent +Z (its initial forward)
 UP_MJ = np.array([0.0, 0.0, 1.0])
+#: Gravity (m/s²), along -UP_MJ: MuJoCo's default, which the simulation keeps.
+GRAVITY = 9.81
 
 
 def agent_to_mj(p: np.ndarray) -> np.ndarray:

@@ -34,10 +34,11 @@ Two methods (:class:`Interpolation`): ``linear`` is the paper's (above), kept fo
   inverse right Jacobian of SO(3), so the angular velocity is continuous across keyframes;
 * where keyframes are airborne (:func:`freemotion.motion.contacts.airborne_keyframes`: the
   whole body above the ground), the root from the take-off keyframe to the landing keyframe is
-  ballistic: a parabola with ``g`` = :data:`GRAVITY` vertically and constant velocity
-  horizontally through take-off and landing, plus a monotone Hermite correction that passes
-  through the airborne keyframes exactly (zero when they are ballistic already). The take-off
-  and landing velocities are carried into the intervals before take-off and after landing
+  ballistic: a parabola with ``g`` = :data:`~freemotion.body.frames.GRAVITY` vertically and
+  constant velocity horizontally through take-off and landing, plus a monotone Hermite
+  correction that passes through the airborne keyframes exactly (zero when they are ballistic
+  already: the builtin planner puts its flight keyframes on the arc). The take-off and landing
+  velocities are carried into the intervals before take-off and after landing
   where they agree with those intervals' direction (capped at three times the interval's mean
   slope to stay monotone); where they do not, they stop at the keyframe (an impact: landing
   and then rising).
@@ -54,7 +55,7 @@ from enum import Enum
 import numpy as np
 from scipy.spatial.transform import Rotation, Slerp
 
-from freemotion.body.frames import quat_wxyz_to_xyzw, quat_xyzw_to_wxyz
+from freemotion.body.frames import GRAVITY, quat_wxyz_to_xyzw, quat_xyzw_to_wxyz
 from freemotion.body.pose import HINGE_HI, HINGE_LO, Pose
 from freemotion.body.skeleton import SKELETON
 from freemotion.motion.clip import Clip, ClipError
@@ -62,8 +63,6 @@ from freemotion.motion.euler import HINGE_ORDERS, align_quat_signs, euler_candid
 
 #: The product's frame rate (the paper interpolates keyframes to 20 fps).
 DEFAULT_FPS = 20.0
-#: Gravity of the ballistic root in flight (m/s²).
-GRAVITY = 9.81
 
 
 class Interpolation(str, Enum):

@@ -7,11 +7,12 @@ import pytest
 
 from freemotion.agents import DesignDone, KeyframeSpec, generate_keyframes, parse_designer_output
 from freemotion.agents.builtin import MOTIONS, STYLES, BuiltinPlanner, recognise
-from freemotion.agents.builtin.catalog import P
-from freemotion.agents.builtin.posture import PostureBuilder
+from freemotion.agents.builtin.catalog import P, plan_steps
+from freemotion.agents.builtin.posture import PostureBuilder, ballistic_flights
 from freemotion.agents.designer import KeyframeDesigner
 from freemotion.agents.prompts import load_prompt
 from freemotion.agents.session import DEFAULT_MAX_KEYFRAMES
+from freemotion.body.frames import GRAVITY
 from freemotion.body.kinematics import KinematicModel
 from freemotion.body.pose import Pose
 from freemotion.body.skeleton import SKELETON
@@ -159,3 +160,43 @@ def test_an_arm_swung_far_back_bends_its_elbow_forward(side):
     bend = np.degrees(np.arccos(upper @ fore / np.linalg.norm(upper) / np.linalg.norm(fore)))
     assert 60 < bend < 110  # as asked (the rest pose bends it a little more), not straight
     assert fore[0] > 0  # the forearm points forward (+X, MuJoCo frame)
+
+
+def test_a_flight_keyframe_is_placed_where_a_thrown_body_would_be():
+    """Take-off and landing at the same height 0.4 s apart: 0.2 s after the take-off a thrown
+    body is g (0.2 s)² / 2 = 0.196 m higher and half-way along."""
+    start = Pose.standing()
+    builder = PostureBuilder()
+    flight = P(None, advance=0.1, lift=0.02, flight=True, knee_l=30, knee_r=30)
+    land = P(None, advance=0.9)
+    postures = [flight, land]
+    poses = [builder.build(flight, start, 0.0)]
+    poses.append(builder.build(land, poses[0], 0.0))
+    poses[1].root_pos[2] = start.root_pos[2]
+    ballistic_flights(postures, [0.2, 0.2], poses, start)
+    up = 0.5 * GRAVITY * 0.2 * 0.2
+    np.testing.assert_allclose(poses[0].root_pos, (start.root_pos + poses[1].root_pos) / 2
+                               + [0.0, 0.0, up], atol=1e-12)
+    assert abs(up - 0.1962) < 1e-9
+
+
+def test_a_flight_the_clip_ends_in_is_left_as_built():
+    start = Pose.standing()
+    pose = PostureBuilder().build(P(None, lift=0.1, flight=True), start, 0.0)
+    before = pose.root_pos.copy()
+    ballistic_flights([P(None, lift=0.1, flight=True)], [0.2], [pose], start)
+    np.testing.assert_array_equal(pose.root_pos, before)
+
+
+@pytest.mark.parametrize("style", ["old", "heavy", "depressed"])
+def test_a_slow_runner_spends_the_extra_time_on_the_ground_not_in_the_air(style):
+    """A slow style stretches the stance intervals, not the flights: at 1.5 times the neutral
+    0.2 s flight, a thrown pelvis would rise twice as high."""
+    _, _, neutral = plan_steps("run")
+    _, _, slow = plan_steps(f"run, {style}")
+    for k, (n, s) in enumerate(zip(neutral, slow, strict=True)):
+        in_flight = n.posture.flight or (k > 0 and neutral[k - 1].posture.flight)
+        if in_flight:
+            assert s.interval_s == n.interval_s
+        else:
+            assert s.interval_s > n.interval_s

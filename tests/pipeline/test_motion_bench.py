@@ -7,9 +7,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from freemotion.agents.builtin import STYLES
+from freemotion.agents.builtin import STYLES, BuiltinPlanner
+from freemotion.body.frames import GRAVITY
+from freemotion.body.pose import Pose
 from freemotion.errors import InputError
 from freemotion.motion.contacts import AIRBORNE_CLEARANCE_M
+from freemotion.motion.interpolate import interpolate_keyframes
 from freemotion.motion.metrics import lowest_points
 from freemotion.pipeline.motion_bench import (
     bench_catalogue,
@@ -51,21 +54,33 @@ def test_the_neutral_run_does_not_skate_and_pumps_its_arms_as_the_cmu_run(rows):
     after = rows["run"]["after"]
     assert after["skating_ratio"] <= 0.02
     assert 0.25 <= after["arm_swing_m"] <= 0.6  # the CMU run 0.38, the walks 0.50-0.57
-    # its kinematic jitter, which the goal below misses: no higher than it is now
-    assert after["jitter"] <= 320
 
 
-@pytest.mark.xfail(strict=True, reason="issue 16: the run's full steps go at 2.45 m/s, the "
-                   "tracked body keeps up with them and not with 2.6 m/s")
+@pytest.mark.xfail(strict=True, reason="issue 16: the run's full steps go at 2.45 m/s; the "
+                   "tracked body keeps up with them on 9 seeds of 9, and fell on 2 of 9 when "
+                   "they went at 2.50")
 def test_the_neutral_run_goes_at_running_speed(rows):
     assert rows["run"]["after"]["cruise_speed_m_s"] >= 2.5
 
 
-@pytest.mark.xfail(strict=True, reason="issue 16: the run from standing reads about 300 (its "
-                   "tracked clip 235-238), the CMU run 236; the earlier run that started at "
-                   "full speed read 201 only because it stood still for a second")
 def test_the_neutral_run_is_as_smooth_as_the_cmu_run(rows):
-    assert rows["run"]["after"]["jitter"] <= 237  # the CMU walks and run here read 108-237
+    # the CMU walks and run here read 108-237; with its apexes below the push-offs the run
+    # read 301, the pelvis braking in mid-air
+    assert rows["run"]["after"]["jitter"] <= 237
+
+
+def test_the_run_flies_as_a_thrown_body_from_push_off_to_landing():
+    """In every flight the pelvis falls at g and keeps its horizontal speed: the apex
+    keyframes lie on the arc, so the interpolation's ballistic root needs no correction."""
+    _, _, steps, poses = BuiltinPlanner().plan("run")
+    clip = interpolate_keyframes([Pose.standing(), *poses], [s.interval_s for s in steps])
+    frames = np.asarray(clip.meta["keyframe_frames"])
+    apexes = [k for k, s in enumerate(steps) if s.posture.flight]
+    assert len(apexes) >= 8
+    for k in apexes:  # keyframe k is frames[k + 1]; take-off and landing one on either side
+        z = clip.root_pos[frames[k]:frames[k + 2] + 1]
+        accel = np.diff(z, n=2, axis=0) * clip.fps ** 2
+        np.testing.assert_allclose(accel, [[0.0, 0.0, -GRAVITY]] * len(accel), atol=1e-6)
 
 
 def test_the_run_keeps_its_flight_phases():

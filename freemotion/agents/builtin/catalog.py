@@ -53,7 +53,9 @@ DYNAMIC = ("hip_l", "hip_r", "knee_l", "knee_r", "sh_l", "sh_r", "sh_out_l", "sh
 
 @dataclass(frozen=True)
 class Style:
-    """``tempo`` multiplies intervals; ``amplitude`` multiplies the :data:`DYNAMIC` angles (and
+    """``tempo`` multiplies intervals (a slow one not those of a flight: a slower runner spends
+    longer on the ground, not in the air, and at 1.5 times the run's 0.2 s a thrown pelvis
+    rises 11 cm, twice as high); ``amplitude`` multiplies the :data:`DYNAMIC` angles (and
     steps); ``offsets`` are added to every keyframe; ``sway`` alternates a sideways lean (deg)
     and ``bounce`` an extra knee bend (deg) from keyframe to keyframe."""
 
@@ -67,7 +69,9 @@ class Style:
     sway: float = 0.0
     bounce: float = 0.0
 
-    def apply(self, step: Step, index: int) -> Step:
+    def apply(self, step: Step, index: int, flight: bool = False) -> Step:
+        """``step`` (the ``index``-th) in this style; ``flight``: its interval ends in or starts
+        from a keyframe in flight (:attr:`Posture.flight`)."""
         angles: dict[str, float] = {}
         for k, v in step.posture.angles.items():
             scale = self.amplitude * (self.arm_amplitude if k.startswith(("sh", "elb")) else 1.0)
@@ -85,7 +89,8 @@ class Style:
         posture = replace(p, angles=angles, advance=p.advance * self.amplitude,
                           side=p.side + (sign * 0.04 if self.sway and p.anchor is None else 0.0))
         general = step.general.rstrip(".") + f", {self.phrase}." if self.phrase else step.general
-        return Step(posture, round(step.interval_s * self.tempo, 3), general)
+        tempo = min(self.tempo, 1.0) if flight else self.tempo
+        return Step(posture, round(step.interval_s * tempo, 3), general)
 
 
 NEUTRAL = Style("neutral", r"(?!)", "")
@@ -119,8 +124,8 @@ STYLES: tuple[Style, ...] = (
 
 
 def P(anchor: str | None = "left", **kw: Any) -> Posture:  # noqa: N802 - a table helper
-    place = {k: kw.pop(k) for k in ("advance", "side", "lift", "yaw", "pitch", "feet_follow")
-             if k in kw}
+    place = {k: kw.pop(k) for k in ("advance", "side", "lift", "yaw", "pitch", "feet_follow",
+                                     "flight") if k in kw}
     return Posture(angles=kw, anchor=anchor, **place)
 
 
@@ -152,8 +157,9 @@ START_LEAN_DEG = 8.0
 #: step, 150 steps/min as CMU 02_03).
 RUN_STEPS = 3
 RUN_PHASE_S = 0.1
-#: The neutral run's full-step speed (m/s): the tracked body ran at 2.5 m/s; the reference's
-#: 3 m/s it could not keep up with and fell 0.5 m behind (2026-12-24-run-from-standing.md).
+#: The neutral run's full-step speed (m/s; its stances go a little slower, 2.45): the tracked
+#: body keeps up with it on every seed tried; at 2.6 it fell on 2 seeds of 9, and at 3 m/s it
+#: fell 0.5 m behind (2026-12-24-run-from-standing.md, 2026-12-24-ballistic-run.md).
 RUN_SPEED = 2.55
 #: The speed (m/s) of a step at full pace: a stance leg's sweep from landing to push-off
 #: carries the pelvis about 0.6 m in the 0.2 s of the stance, and a flight goes as fast.
@@ -163,6 +169,9 @@ RUN_SWEEP_SPEED = 3.0
 #: it fell behind the reference within a step.
 RUN_START_PACE = (0.4, 0.6, 0.8)
 RUN_STOP_PACE = (0.75, 0.5)
+#: The braking step's time (s) from the last mid-stance to the heel strike ahead: at 0.15 s
+#: the pelvis went from 0.15 to 1.5 m/s and back in the last 0.4 s (jitter 600-800 there).
+RUN_BRAKE_S = 0.25
 #: The body leans forward this far (deg) per unit change of pace over the next step (back
 #: when it slows down), at most ``RUN_LEAN_MAX_DEG``: a foot pushes the body forward only from
 #: behind its centre of mass, and brakes it only from ahead of it.
@@ -228,14 +237,14 @@ def _walk(step: float = 30.0, back: float = 23.0, arm: float = 39.0) -> tuple[St
     return (*steps, stop)
 
 
-def _run(speed: float = RUN_SPEED, lift: float = 0.08) -> tuple[Step, ...]:
+def _run(speed: float = RUN_SPEED) -> tuple[Step, ...]:
     """A run from standing to standing at about ``speed`` (m/s): a lean and a short first
     step, steps at :data:`RUN_START_PACE` of the full one, :data:`RUN_STEPS` full steps,
     steps at :data:`RUN_STOP_PACE` and a braking step. Each step is a landing, mid-stance (the
-    pelvis at its lowest, the knee most bent), a push-off and the flight's apex (``lift``: the
-    lowest point above the ground, m, at full pace), :data:`RUN_PHASE_S` apart, so the pelvis
-    sinks and rises within the stance as a runner's centre of mass does and flies
-    ballistically between push-off and landing. The body leans into a change of pace
+    pelvis at its lowest, the knee most bent), a push-off and the flight's apex,
+    :data:`RUN_PHASE_S` apart, so the pelvis sinks and rises within the stance as a runner's
+    centre of mass does and flies ballistically between push-off and landing (the apex is
+    placed on that arc, :attr:`Posture.flight`). The body leans into a change of pace
     (:data:`RUN_LEAN_PER_PACE`)."""
     arms = {"elb_l": 80, "elb_r": 80, "spine": 8}
     phase_s = RUN_PHASE_S
@@ -251,17 +260,14 @@ def _run(speed: float = RUN_SPEED, lift: float = 0.08) -> tuple[Step, ...]:
         """Shoulders ``t`` s after the push-off of ``b``'s leg: its arm forward, ``f``'s back."""
         return {f"sh_{f}": arm(t), f"sh_{b}": 2 * ARM_MID_DEG - arm(t)}
 
-    # While the run speeds up, a short step keeps the full step's flight and the body stays
-    # lower at its push-off, and the pelvis passes its mid-stance a little further ahead, so
-    # that the pelvis keeps an even pace and a ballistic flight (the jitter of those steps:
-    # 354 → 253; a short step scaled as a whole had a flight lower than its push-off). Steps
-    # that slow down stay scaled as a whole: more time on the ground to brake (the tracked
-    # body ran past the end of the reference, out of the posture bounds, with the flights of
-    # full steps there).
-    def apex(front: str, pace: float, pitch: float, speeding_up: bool) -> Step:
+    # A short step (``short``: 1 - its pace over the full step's) stays lower at its push-off
+    # and passes its mid-stance a little further ahead, so that the pelvis keeps an even pace
+    # through the stance (the jitter of the steps that speed up: 354 -> 253; on the steps that
+    # slow down, the pelvis stood still over the last landing foot and then lurched 0.2 m in
+    # 0.15 s into the braking step).
+    def apex(front: str, pace: float, pitch: float) -> Step:
         f, b = front[0], ("r" if front == "left" else "l")
-        return Step(P(None, advance=RUN_SWEEP_SPEED * pace * phase_s,
-                      lift=lift * (full if speeding_up else pace), pitch=pitch,
+        return Step(P(None, advance=RUN_SWEEP_SPEED * pace * phase_s, pitch=pitch, flight=True,
                       **{f"hip_{f}": 35 * pace, f"knee_{f}": 35, f"hip_{b}": -15 * pace,
                          f"knee_{b}": 60, **swing_arms(b, f, phase_s), **arms}), phase_s,
                     f"Both feet are off the ground in the flight phase, the {front} knee "
@@ -314,15 +320,12 @@ def _run(speed: float = RUN_SPEED, lift: float = 0.08) -> tuple[Step, ...]:
              "start running")]
     front = "right"
     steps.append(land(front, paces[0], float(lean[0]), 0.2))
-    for i, pace in enumerate(paces):
+    for i in range(len(paces)):
         nxt = "left" if front == "right" else "right"
         k = 4 * i
-        up = after[i] >= pace  # speeding up (or at full pace)
-        short = (1 - float(at[k]) / full if up else 0.0,
-                 1 - float(at[k + 1]) / full if up else 0.0)
-        steps += [mid(front, float(at[k]), float(lean[k]), short[0]),
-                  push(front, float(at[k + 1]), float(lean[k + 1]), short[1]),
-                  apex(nxt, float(at[k + 2]), float(lean[k + 2]), up),
+        steps += [mid(front, float(at[k]), float(lean[k]), 1 - float(at[k]) / full),
+                  push(front, float(at[k + 1]), float(lean[k + 1]), 1 - float(at[k + 1]) / full),
+                  apex(nxt, float(at[k + 2]), float(lean[k + 2])),
                   land(nxt, float(at[k + 3]), float(lean[k + 3]))]
         front = nxt
     # Braking (a runner stops over a step, not on the landing foot): after the slower last
@@ -333,10 +336,10 @@ def _run(speed: float = RUN_SPEED, lift: float = 0.08) -> tuple[Step, ...]:
     other = "right" if front == "left" else "left"
     last = paces[-1] / full
     steps += [
-        mid(front, paces[-1], float(lean[-1]), 0.0),
+        mid(front, paces[-1], float(lean[-1]), 1 - last),
         Step(P(front, **{f"hip_{r}": 30 * last, f"knee_{r}": 5, f"ankle_{r}": 8,
                          f"hip_{s}": -20 * last, f"knee_{s}": 10, f"ankle_{s}": -20 * last,
-                         "elb_l": 40, "elb_r": 40, "spine": 4}), 0.15,
+                         "elb_l": 40, "elb_r": 40, "spine": 4}), RUN_BRAKE_S,
              f"The {other} heel touches the ground a short step ahead, braking"),
         Step(P(other, **{f"hip_{s}": 12, f"knee_{s}": 25, f"ankle_{s}": 12, f"hip_{r}": 8,
                          f"knee_{r}": 3, "elb_l": 15, "elb_r": 15, "spine": 3}), 0.25,
@@ -356,8 +359,8 @@ def _jump(advance: float = 0.0) -> tuple[Step, ...]:
         Step(P("left", ankle_l=-25, ankle_r=-25, sh_l=150, sh_r=150, spine=5), 0.2,
              "The humanoid pushes off, legs extended, rising onto the toes with the arms swinging "
              "up"),
-        Step(P(None, advance=advance, lift=0.28, hip_l=35, hip_r=35, knee_l=60, knee_r=60,
-               sh_l=120, sh_r=120, spine=10), 0.25,
+        Step(P(None, advance=advance, flight=True, hip_l=35, hip_r=35, knee_l=60,
+               knee_r=60, sh_l=120, sh_r=120, spine=10), 0.25,
              "The humanoid is in the air at the top of the jump with the knees tucked"),
         Step(P(None, advance=advance * 0.3, hip_l=45, hip_r=45, knee_l=70, knee_r=70, spine=25,
                sh_l=40, sh_r=40, elb_l=20, elb_r=20), 0.25,
@@ -577,4 +580,6 @@ def plan_steps(instruction: str, variant: int = 0) -> tuple[Motion, Style, list[
     forward = re.search(r"forward|over|across|ahead|long jump", instruction.lower())
     if motion.name == "jump" and forward:
         steps = _jump(advance=0.5)
-    return motion, style, [style.apply(s, i) for i, s in enumerate(steps)]
+    return motion, style, [style.apply(s, i, s.posture.flight
+                                       or (i > 0 and steps[i - 1].posture.flight))
+                           for i, s in enumerate(steps)]

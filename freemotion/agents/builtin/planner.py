@@ -40,7 +40,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from freemotion.agents.builtin.catalog import CatalogueError, Step, catalogue_text, plan_steps
-from freemotion.agents.builtin.posture import PostureBuilder
+from freemotion.agents.builtin.posture import PostureBuilder, ballistic_flights
 from freemotion.agents.builtin.taskplan import parse_hint, plan_task
 from freemotion.agents.coordinates import format_vector, parse_joint_coordinates
 from freemotion.agents.spec import (
@@ -233,12 +233,14 @@ class BuiltinPlanner(ChatModel):
                      Step(replace(s.posture, angles={k: v * jitter for k, v in
                                                      s.posture.angles.items()}),
                           s.interval_s, s.general) for s in steps]
-        poses, prev, heading = [], self._start_pose(start), start[2]
+        first = self._start_pose(start)
+        poses, prev, heading = [], first, start[2]
         for s in steps:
             pose = self.builder.build(s.posture, prev, heading)
             heading += s.posture.yaw
             poses.append(pose)
             prev = pose
+        ballistic_flights([s.posture for s in steps], [s.interval_s for s in steps], poses, first)
         return motion.name, style.name, steps, poses
 
     def _designer(self, messages: Sequence[Message], params: GenerationParams) -> str:

@@ -20,12 +20,13 @@ reached by position IK on the limb (hip and knee; shoulder, elbow and wrist), th
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from freemotion.body.frames import agent_to_mj, quat_xyzw_to_wxyz, rotmat_agent_to_mj
+from freemotion.body.frames import GRAVITY, agent_to_mj, quat_xyzw_to_wxyz, rotmat_agent_to_mj
 from freemotion.body.ik import PositionIK, Target, hinges_of
 from freemotion.body.kinematics import KinematicModel
 from freemotion.body.pose import HINGE_HI, HINGE_LO, Pose
@@ -74,9 +75,45 @@ class Posture:
     #: the angles rest the body on a surface (seated, lying): the planner's sampled variants
     #: keep them as they are (varied by a few degrees, the thighs sank into a seat)
     exact: bool = False
+    #: in flight (no foot on the ground): the pelvis goes where a thrown body would be, on the
+    #: ballistic arc from the keyframe before the flight to the one after it
+    #: (:func:`ballistic_flights`); ``advance`` and ``lift`` only place it until then
+    flight: bool = False
 
     def get(self, name: str) -> float:
         return float(self.angles.get(name, 0.0))
+
+
+def ballistic_flights(postures: Sequence[Posture], intervals_s: Sequence[float],
+                      poses: list[Pose], start: Pose) -> None:
+    """Put the pelvis of every run of ``flight`` keyframes on the arc a thrown body takes from
+    the keyframe before the run (the take-off; ``start`` before the first keyframe) to the one
+    after it (the landing): constant horizontal velocity and :data:`GRAVITY` (m/s²) downward
+    over the keyframes' times (s). In place. A flight the clip ends in is left as built.
+
+    The smooth interpolation's root is that arc between take-off and landing plus a
+    correction through the airborne keyframes; on the arc, the correction is zero and the
+    pelvis does not brake in mid-air (the run's apex below its push-off read jitter 301, 254
+    on the arc: bench/results/2026-12-24-ballistic-run.md)."""
+    times = np.concatenate([[0.0], np.cumsum(intervals_s)])  # times[k + 1]: keyframe k
+    chain = [start, *poses]
+    k, n = 0, len(postures)
+    while k < n:
+        if not postures[k].flight:
+            k += 1
+            continue
+        end = k
+        while end < n and postures[end].flight:
+            end += 1
+        if end < n:  # keyframe ``end`` lands
+            p0, p1 = chain[k].root_pos, chain[end + 1].root_pos
+            t0, span = times[k], times[end + 1] - times[k]
+            for m in range(k, end):
+                u = times[m + 1] - t0
+                arc = p0 + (p1 - p0) * (u / span)
+                arc[2] += 0.5 * GRAVITY * u * (span - u)
+                poses[m].root_pos = arc
+        k = end
 
 
 def _axis_rot(axis_agent: np.ndarray, deg: float) -> np.ndarray:
