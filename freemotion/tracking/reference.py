@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
+from functools import cached_property
 
 import mujoco
 import numpy as np
@@ -89,13 +90,15 @@ class Reference:
         # Sim step of each reference frame.
         self.frame_steps = np.minimum(np.round(np.arange(clip.num_frames) / clip.fps / self.dt)
                                       .astype(int), total)
-        self.object_contact = self._object_contacts(data)
 
-    def _object_contacts(self, data: mujoco.MjData) -> np.ndarray:
+    @cached_property
+    def object_contact(self) -> np.ndarray:
         """(steps + 1, 24) whether each body's geometry is within :data:`OBJECT_CONTACT_M` of a
         scene object's (:attr:`Scene.object_geoms`) in the reference, per simulation step
-        (measured at the clip's frames, each frame's answer held to the next)."""
+        (measured at the clip's frames, each frame's answer held to the next). Computed on
+        first use: only the tracker's optional objects cost reads it."""
         m, lay = self.sim.model, self.sim.layout
+        data = mujoco.MjData(m)
         out = np.zeros((len(self.qpos), len(lay.body_ids)), dtype=bool)
         objects = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, n)
                    for n in self.scene.object_geoms]
@@ -110,10 +113,10 @@ class Reference:
             data.qpos[:] = self.qpos[s]
             mujoco.mj_kinematics(m, data)
             for i, g in pairs:
-                if not at_frame[f, i] and min(
+                if not at_frame[f, i]:  # one geom of the body within reach is enough
+                    at_frame[f, i] = any(
                         mujoco.mj_geomDistance(m, data, g, o, OBJECT_CONTACT_M, fromto)
-                        for o in objects) < OBJECT_CONTACT_M:
-                    at_frame[f, i] = True
+                        < OBJECT_CONTACT_M for o in objects)
         frame_of_step = np.searchsorted(self.frame_steps, np.arange(len(self.qpos)),
                                         side="right") - 1
         return at_frame[np.clip(frame_of_step, 0, len(at_frame) - 1)]
