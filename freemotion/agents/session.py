@@ -83,9 +83,14 @@ DEFAULT_FEEDBACK = "grounded"
 #: support points per limb) or ``strict``, the parser of runs recorded before.
 PARSERS = ("tolerant", "strict")
 DEFAULT_PARSER = "tolerant"
+#: How the pose commands' IK measures a step (:class:`~freemotion.body.ik.PositionIK`):
+#: ``range_scaled`` in each hinge's share of its range (a knee flexes rather than twist) or
+#: ``plain`` radians, the IK of runs recorded before.
+IK_MODES = ("range_scaled", "plain")
+DEFAULT_IK = "range_scaled"
 #: Settings a run.json recorded before they existed had, as they were then.
 _LEGACY_SETTINGS: dict[str, Any] = {"feedback": "plain", "parser": "strict", "director": False,
-                                     "designer_images": 0, "shadow_size": 1024}
+                                     "designer_images": 0, "shadow_size": 1024, "ik": "plain"}
 #: Settings that decide the prompts' wording and how answers are read: an in-order replay uses
 #: today's.
 _PROMPT_SETTINGS = ("feedback", "parser", "designer_prompt", "animator_prompt")
@@ -123,6 +128,7 @@ class KeyframeSettings:
     shadow_size: int = DEFAULT_SHADOW_SIZE
     feedback: str = DEFAULT_FEEDBACK
     parser: str = DEFAULT_PARSER
+    ik: str = DEFAULT_IK
 
     def __post_init__(self) -> None:
         if not self.instruction or not self.instruction.strip():
@@ -142,6 +148,8 @@ class KeyframeSettings:
                                f"{', '.join(FEEDBACK_STYLES)}")
         if self.parser not in PARSERS:
             raise SessionError(f"unknown parser {self.parser!r}; allowed: {', '.join(PARSERS)}")
+        if self.ik not in IK_MODES:
+            raise SessionError(f"unknown ik {self.ik!r}; allowed: {', '.join(IK_MODES)}")
         if not 0 <= self.shadow_size <= 4096:
             raise SessionError(f"shadow_size must be 0 (no shadows) to 4096 texels; got "
                                f"{self.shadow_size}")
@@ -410,6 +418,7 @@ def generate_keyframes(text: str, *, llm: ChatModel | str | None = None, out_dir
                  "shadow_size": shadow_size}
         inherited = _replayed_settings(model)
         values = {"feedback": DEFAULT_FEEDBACK, "parser": DEFAULT_PARSER, "director": None,
+                  "ik": DEFAULT_IK,
                   "designer_images": DEFAULT_DESIGNER_IMAGES,
                   "shadow_size": DEFAULT_SHADOW_SIZE,
                   **{k: v for k, v in inherited.items() if k != "instruction"}}
@@ -626,7 +635,8 @@ class _Session:
         designer_template = load_prompt(s.designer_prompt)
         animator_template = load_prompt(s.animator_prompt)
         grounded = s.feedback == "grounded"
-        poser = Poser(self.keyframes[-1].pose, self.km, scene=self.scene, grounding=grounded)
+        poser = Poser(self.keyframes[-1].pose, self.km, scene=self.scene, grounding=grounded,
+                      range_scaled_ik=s.ik == "range_scaled")
         observer = _Observer(poser, self.store, s.image_size, self.scene, s.shadow_size)
         try:
             while self.stop_reason is None and self.segment < len(self.plan):

@@ -6,10 +6,21 @@ of a hinge for an end point is ``axis × (point − anchor)``. Only the hinges n
 move, limits are never exceeded (a hinge at a limit whose step points outward is frozen), and an
 unreachable target ends at the closest point the chain can reach (a least-squares minimum).
 All positions are in the MuJoCo world frame, metres.
+
+Steps are smallest in each hinge's share of its range, not in radians: a knee's ±5° varus or
+±20° twist costs as much to use as its 155° of flexion would over the same share, so a chain
+bends where a body bends. Where a descent still moves a small-range hinge, or a retry or a
+restart found the answer from another start, a relax pass follows (:meth:`PositionIK._relax`):
+a target out of reach is approached by the large-range hinges with the small ones at 0; a
+reachable one is reached by the large-range hinges alone where they can, else the small ones
+are used where the gain is worth the change (:data:`RELAX_WEIGHT`). A knee asked for a point
+beside its flexion's circle ends short of it, reported, rather than twisted; a restart's random
+twist does not stay.
 """
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 
 import mujoco
@@ -28,6 +39,26 @@ RESTARTS = 3
 RESTART_ITERATIONS = 40
 RESTART_MAX_HINGES = 9
 RESTART_SEED = 0
+#: The relax pass's weight (m² per squared scaled radian; a hinge's radians are scaled by its
+#: range over the largest range in the chain): one radian of the largest-range hinge away from
+#: the caller's pose weighs as 3.2 cm of distance to an unreachable target. A knee's 5° of varus
+#: (1.3 scaled radians) weighs as 4 cm and buys a millimetre or two of reach, so a leg that
+#: cannot reach its target ends straight, not twisted.
+RELAX_WEIGHT = 1e-3
+RELAX_ITERATIONS = 40
+#: Hinges with less than this share of the largest range in the chain (a knee's varus and
+#: twist, an elbow's varus, an ankle's or a wrist's side hinges beside the hip or the
+#: shoulder) stay where the relax pass leaves them while the others reach the target again.
+SMALL_RANGE_SHARE = 0.5
+#: Out of reach, the relax pass's weight is this share of the squared distance (m²) per
+#: squared scaled radian: a change of 0.3 scaled radian must win back a tenth of it (a
+#: centimetre of 10 cm), so no hinge swings far to come a little closer.
+FAR_RELAX_SHARE = 1.0
+#: A small-range hinge moved by more than this (rad) by a descent gets the relax pass.
+RELAX_MIN = np.radians(0.5)
+#: A target further than this (m) after every descent is out of reach for the relax pass (the
+#: pose commands report a target within 1 mm as reached).
+REACHED_M = 1e-3
 
 
 @dataclass(frozen=True)
@@ -57,6 +88,15 @@ def hinges_of(joints: tuple[str, ...] | list[str]) -> list[tuple[int, int]]:
     return out
 
 
+def range_shares(hinges: list[tuple[int, int]]) -> np.ndarray:
+    """Each hinge's range over the largest range among ``hinges`` (the IK's step scale); the
+    hinges under :data:`SMALL_RANGE_SHARE` are the chain's small-range ones."""
+    rows = np.array([h[0] for h in hinges], dtype=int)
+    cols = np.array([h[1] for h in hinges], dtype=int)
+    span = HINGE_HI[rows, cols] - HINGE_LO[rows, cols]
+    return span / span.max()
+
+
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """``np.cross`` over the last axis of broadcast (..., 3) arrays, without its per-call
     axis bookkeeping, which costs more than the product on the IK's small arrays."""
@@ -65,11 +105,32 @@ def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.stack([a2 * b3 - a3 * b2, a3 * b1 - a1 * b3, a1 * b2 - a2 * b1], axis=-1)
 
 
-class PositionIK:
-    """Reusable solver bound to one :class:`KinematicModel`."""
+@dataclass
+class _Problem:
+    """One solve: the hinges that move (``rows``, ``cols`` into ``Pose.angles``), their limits
+    (rad), MuJoCo joint ids and step scales (range over the largest range among them), and the
+    target bodies and positions (MuJoCo world, m)."""
 
-    def __init__(self, km: KinematicModel):
+    work: Pose
+    rows: np.ndarray
+    cols: np.ndarray
+    lo: np.ndarray
+    hi: np.ndarray
+    jnt_ids: np.ndarray
+    scale: np.ndarray
+    bodies: list[int]
+    goal: np.ndarray
+    min_damping: float = 1e-6
+
+
+class PositionIK:
+    """Reusable solver bound to one :class:`KinematicModel`. With ``range_scaled`` off, steps
+    are plain radians and an out-of-reach target ends at the bare least-squares minimum (the
+    pose commands' semantics, which recorded sessions replay against)."""
+
+    def __init__(self, km: KinematicModel, range_scaled: bool = True):
         self.km = km
+        self.range_scaled = range_scaled
         m = km.model
         self._jnt = np.zeros((len(SKELETON.joints) - 1, 3), dtype=int)
         for i, j in enumerate(SKELETON.joints[1:]):
@@ -100,42 +161,57 @@ class PositionIK:
         self._affects_cache[key] = out
         return out
 
-    def _evaluate(self, work: Pose, rows: np.ndarray, cols: np.ndarray, q: np.ndarray,
-                  bodies: list[int], goal: np.ndarray) -> tuple[np.ndarray, float]:
+    def _evaluate(self, pb: _Problem, q: np.ndarray) -> tuple[np.ndarray, float]:
         """(targets, 3) position errors (m) and their sum of squares with hinges ``q`` set."""
-        work.angles[rows, cols] = q
-        self.km.layout.pose_to_qpos(work, self.km.data.qpos)
+        pb.work.angles[pb.rows, pb.cols] = q
+        self.km.layout.pose_to_qpos(pb.work, self.km.data.qpos)
         mujoco.mj_kinematics(self.km.model, self.km.data)
-        err = goal - self.km.data.xpos[bodies]
+        err = pb.goal - self.km.data.xpos[pb.bodies]
         return err, float(np.sum(err ** 2))
 
-    def _descend(self, work: Pose, rows: np.ndarray, cols: np.ndarray, q: np.ndarray,
-                 lo: np.ndarray, hi: np.ndarray, bodies: list[int], goal: np.ndarray,
-                 jnt_ids: np.ndarray, max_iterations: int) -> tuple[np.ndarray, float, int]:
-        """Levenberg–Marquardt with step acceptance and a limit active set."""
+    def _descend(self, pb: _Problem, q: np.ndarray, max_iterations: int,
+                 anchor: np.ndarray | None = None,
+                 weight: float = RELAX_WEIGHT) -> tuple[np.ndarray, float, int]:
+        """Levenberg–Marquardt with step acceptance and a limit active set, in scaled hinge
+        coordinates (``dq = scale * dz``). With ``anchor``, the relax pass: it also pulls the
+        hinges towards ``anchor`` by ``weight`` (m² per squared scaled radian) and runs until
+        it stops improving, not until the targets are reached. Returns the hinges, their
+        position cost (m²) and the iterations."""
         data = self.km.data
-        affects = self._affects(bodies, jnt_ids)
-        err, cost = self._evaluate(work, rows, cols, q, bodies, goal)
+        affects = self._affects(pb.bodies, pb.jnt_ids)
+        lo, hi, scale, n = pb.lo, pb.hi, pb.scale, len(q)
+
+        def pull(q: np.ndarray) -> np.ndarray:  # the anchor's residual, in scaled coordinates
+            return np.zeros(n) if anchor is None else (anchor - q) / scale
+
+        err, cost = self._evaluate(pb, q)
+        total = cost + weight * float(np.sum(pull(q) ** 2)) * (anchor is not None)
         lam = 1e-2
         it = 0
         for it in range(1, max_iterations + 1):  # noqa: B007 - the count is returned
-            if np.sqrt(np.max(np.sum(err ** 2, axis=1))) < POSITION_TOLERANCE:
+            if anchor is None and np.sqrt(np.max(np.sum(err ** 2, axis=1))) < POSITION_TOLERANCE:
                 break
-            points = data.xpos[bodies].copy()
-            axes = data.xaxis[jnt_ids]
-            anchors = data.xanchor[jnt_ids]
+            points = data.xpos[pb.bodies].copy()
+            axes = data.xaxis[pb.jnt_ids]
+            anchors = data.xanchor[pb.jnt_ids]
             jac = _cross(axes[None, :, :], points[:, None, :] - anchors[None, :, :])
             jac *= affects[:, :, None]  # a hinge moves only the targets below it
-            jac = jac.transpose(0, 2, 1).reshape(-1, len(q))
+            jac = jac.transpose(0, 2, 1).reshape(-1, n) * scale[None, :]
             e = err.reshape(-1)
             accepted = False
             while lam < 1e4:
-                free = np.ones(len(q), dtype=bool)
-                dq = np.zeros(len(q))
+                free = np.ones(n, dtype=bool)
+                dq = np.zeros(n)
                 for _ in range(4):  # freeze hinges that would push past their limit
                     jf = jac[:, free]
-                    dq = np.zeros(len(q))
-                    dq[free] = jf.T @ np.linalg.solve(jf @ jf.T + lam * np.eye(len(e)), e)
+                    dq = np.zeros(n)
+                    if anchor is None:
+                        dq[free] = jf.T @ np.linalg.solve(jf @ jf.T + lam * np.eye(len(e)), e)
+                    else:
+                        normal = jf.T @ jf + (lam + weight) * np.eye(int(free.sum()))
+                        dq[free] = np.linalg.solve(normal,
+                                                   jf.T @ e + weight * pull(q)[free])
+                    dq *= scale
                     out = ((q <= lo + 1e-12) & (dq < 0)) | ((q >= hi - 1e-12) & (dq > 0))
                     if not out.any():
                         break
@@ -146,18 +222,82 @@ class PositionIK:
                 if step > MAX_STEP:
                     dq *= MAX_STEP / step
                 q_new = np.clip(q + dq, lo, hi)
-                err_new, cost_new = self._evaluate(work, rows, cols, q_new, bodies, goal)
-                if cost_new < cost:
+                err_new, cost_new = self._evaluate(pb, q_new)
+                total_new = cost_new + weight * float(np.sum(pull(q_new) ** 2)) * (
+                    anchor is not None)
+                if total_new < total:
                     q, err, accepted = q_new, err_new, True
-                    improvement = cost - cost_new
-                    cost = cost_new
-                    lam = max(lam / 3.0, 1e-6)
+                    improvement = total - total_new
+                    cost, total = cost_new, total_new
+                    lam = max(lam / 3.0, pb.min_damping)
                     break
                 lam *= 4.0
-            if not accepted or improvement < 1e-7 * cost:
+            if not accepted or improvement < 1e-7 * total:
                 break
-        self._evaluate(work, rows, cols, q, bodies, goal)
+        self._evaluate(pb, q)
         return q, cost, it
+
+    @staticmethod
+    def _objective(pb: _Problem, q: np.ndarray, cost: float, q0: np.ndarray,
+                   small: np.ndarray) -> float:
+        """Position cost (m²) plus :data:`RELAX_WEIGHT` times the small-range hinges' scaled
+        distance from ``q0``."""
+        return cost + RELAX_WEIGHT * float(np.sum(((q - q0) / pb.scale)[small] ** 2))
+
+    def _relax(self, pb: _Problem, q: np.ndarray, cost: float, q0: np.ndarray,
+               small: np.ndarray, restarted: bool,
+               max_iterations: int) -> tuple[np.ndarray, float, int]:
+        """The relax pass (module docstring), from the descents' answer ``q`` (position cost
+        ``cost``, m²).
+
+        The large-range hinges alone first, the small-range ones put back (to 0 when the
+        target is out of reach, else to ``q0``), by a trade against change, not by the bare
+        least squares: a large-range hinge that moves the target only through a small one's
+        few degrees (a forearm's roll through the elbow's varus) would run to its limit for a
+        millimetre. The trade is anchored at ``q0`` after a restart (its start was random),
+        else where the descent left the hinges. Out of reach, that is the answer. A reachable
+        target reached again this way is the answer too; else the trade over every hinge, and
+        the large-range hinges reach again with the small-range ones where it left them, kept
+        when that lowers :meth:`_objective`.
+        """
+        big = ~small
+        sub = dataclasses.replace(pb, rows=pb.rows[big], cols=pb.cols[big], lo=pb.lo[big],
+                                  hi=pb.hi[big], jnt_ids=pb.jnt_ids[big], scale=pb.scale[big])
+        far = np.sqrt(cost) > REACHED_M
+        out = q.copy()
+        out[small] = (np.clip(0.0, pb.lo, pb.hi) if far else q0)[small]
+        _, cost_b = self._evaluate(pb, out)
+        # Out of reach the squared distance sets the trade's scale (FAR_RELAX_SHARE).
+        weight = cost_b * FAR_RELAX_SHARE if far else RELAX_WEIGHT
+        anchor = q0[big] if restarted else out[big].copy()
+        out[big], cost_b, it = self._descend(sub, out[big], max_iterations, anchor=anchor,
+                                             weight=weight)
+        if not far:  # reach again, anchored where it starts: the least further change
+            polished, cost_p, it2 = self._descend(sub, out[big], max_iterations,
+                                                   anchor=out[big].copy())
+            it += it2
+            if np.sqrt(cost_p) > POSITION_TOLERANCE:
+                return self._trade_all(pb, sub, q, cost, q0, small, max_iterations, it)
+            out[big], cost_b = polished, cost_p
+        self._evaluate(pb, out)
+        return out, cost_b, it
+
+    def _trade_all(self, pb: _Problem, sub: _Problem, q: np.ndarray, cost: float,
+                   q0: np.ndarray, small: np.ndarray, max_iterations: int,
+                   it: int) -> tuple[np.ndarray, float, int]:
+        """A reachable target the large-range hinges do not reach alone: the trade over every
+        hinge, then the large-range ones reach again; kept when :meth:`_objective` is lower
+        than ``q``'s."""
+        big = ~small
+        relaxed, _, it2 = self._descend(pb, q, RELAX_ITERATIONS, anchor=q0)
+        pb.work.angles[pb.rows, pb.cols] = relaxed
+        out = relaxed.copy()
+        out[big], cost2, it3 = self._descend(sub, relaxed[big], max_iterations,
+                                             anchor=relaxed[big].copy())
+        if self._objective(pb, out, cost2, q0, small) <= self._objective(pb, q, cost, q0, small):
+            q, cost = out, cost2
+        self._evaluate(pb, q)
+        return q, cost, it + it2 + it3
 
     def solve(self, pose: Pose, targets: list[Target], hinges: list[tuple[int, int]],
               max_iterations: int = 100) -> IKResult:
@@ -166,19 +306,23 @@ class PositionIK:
         When the first descent stops short or ends against joint limits (a straight knee or
         elbow is a singular start, where the nearest solution is often a hyper-extended one),
         it is retried once with those one-sided hinges bent 40 degrees into their range; the
-        result that reaches the target with fewer hinges at a limit is kept.
+        result that reaches the target with fewer hinges at a limit is kept. Then the relax
+        pass where it applies (module docstring).
         """
         work = pose.copy()
         rows = np.array([h[0] for h in hinges], dtype=int)
         cols = np.array([h[1] for h in hinges], dtype=int)
         lo, hi = HINGE_LO[rows, cols], HINGE_HI[rows, cols]
-        bodies = [self._body[SKELETON.index[t.joint]] for t in targets]
-        goal = np.stack([np.asarray(t.position, dtype=float) for t in targets])
-        jnt_ids = self._jnt[rows, cols]
+        span = hi - lo
+        scale = range_shares(hinges) if self.range_scaled else np.ones(len(span))
+        pb = _Problem(work, rows, cols, lo, hi, self._jnt[rows, cols], scale,
+                      [self._body[SKELETON.index[t.joint]] for t in targets],
+                      np.stack([np.asarray(t.position, dtype=float) for t in targets]),
+                      RELAX_WEIGHT if self.range_scaled else 1e-6)
         q0 = np.clip(work.angles[rows, cols], lo, hi)
-        q, cost, it = self._descend(work, rows, cols, q0, lo, hi, bodies, goal, jnt_ids,
-                                    max_iterations)
-        one_sided = (hi - lo > np.radians(90)) & ((lo > -np.radians(10)) | (hi < np.radians(10)))
+        q, cost, it = self._descend(pb, q0, max_iterations)
+        first = q
+        one_sided = (span > np.radians(90)) & ((lo > -np.radians(10)) | (hi < np.radians(10)))
         n_limits = self._count_limits(q, lo, hi, q0)
         stuck = self._count_limits(q, lo, hi, q0, one_sided) > 0
         if one_sided.any() and (np.sqrt(cost) > POSITION_TOLERANCE or stuck):
@@ -186,8 +330,7 @@ class PositionIK:
             seed = q0.copy()
             far = np.abs(q0 - bend) > np.radians(20)
             seed[one_sided & far] = bend[one_sided & far]
-            q2, cost2, it2 = self._descend(work, rows, cols, seed, lo, hi, bodies, goal, jnt_ids,
-                                           max_iterations)
+            q2, cost2, it2 = self._descend(pb, seed, max_iterations)
             it += it2
             ok1, ok2 = np.sqrt(cost) <= POSITION_TOLERANCE, np.sqrt(cost2) <= POSITION_TOLERANCE
             better = (ok2 and not ok1) or (ok1 == ok2 and (
@@ -200,14 +343,17 @@ class PositionIK:
             # from spread-out starts inside the ranges; keep the best.
             rng = np.random.default_rng(RESTART_SEED)
             for _ in range(RESTARTS):
-                seed = rng.uniform(lo + 0.2 * (hi - lo), hi - 0.2 * (hi - lo))
-                q2, cost2, it2 = self._descend(work, rows, cols, seed, lo, hi, bodies, goal,
-                                               jnt_ids, RESTART_ITERATIONS)
+                seed = rng.uniform(lo + 0.2 * span, hi - 0.2 * span)
+                q2, cost2, it2 = self._descend(pb, seed, RESTART_ITERATIONS)
                 it += it2
                 if cost2 < cost - 1e-12:
                     q, cost = q2, cost2
                 if np.sqrt(cost) <= POSITION_TOLERANCE:
                     break
+        small = scale < SMALL_RANGE_SHARE
+        if self.range_scaled and (q is not first or np.any(small & (np.abs(q - q0) > RELAX_MIN))):
+            q, cost, it3 = self._relax(pb, q, cost, q0, small, q is not first, max_iterations)
+            it += it3
         work.angles[rows, cols] = q
         pos = self.km.joint_positions(work)
         residuals = {t.joint: float(np.linalg.norm(pos[SKELETON.index[t.joint]] - t.position))

@@ -105,9 +105,11 @@ class Poser:
     """The humanoid being posed: current pose, camera orbit angle and the command executor."""
 
     def __init__(self, pose: Pose | None = None, km: KinematicModel | None = None, *,
-                 scene: ModelParts | None = None, grounding: bool = True):
+                 scene: ModelParts | None = None, grounding: bool = True,
+                 range_scaled_ik: bool = True):
         self.km = km or KinematicModel()
-        self.ik = PositionIK(self.km)
+        # Off: the IK of sessions recorded before it was range-scaled (they replay exactly).
+        self.ik = PositionIK(self.km, range_scaled=range_scaled_ik)
         self.pose = (pose or Pose.standing()).copy()
         #: Accumulated camera orbit, degrees clockwise seen from above.
         self.camera_yaw_deg = 0.0

@@ -274,6 +274,9 @@ def export(ctx: StageContext, kinematic: Clip, tracked: Clip | None) -> dict[str
         with atomic_path(folder / MOTION) as tmp:
             shutil.copyfile(folder / (TRACKED if source is MotionSource.TRACKED else KINEMATIC),
                             tmp)
+        # From the file as written: the same values in memory can round differently in their
+        # last bit (array layout), and a resumed run must export the same bytes.
+        motion = Clip.load(folder / MOTION)
         paths["bvh"] = export_bvh(motion, files["bvh"])
         paths["glb"] = export_gltf(motion, files["glb"])
         paths["humanml3d"] = export_humanml3d(motion, files["humanml3d"])

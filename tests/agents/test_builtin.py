@@ -129,6 +129,13 @@ def test_walking_moves_forward_with_alternating_feet(tmp_path):
     # about 115 steps a minute: two keyframes of ~0.26 s a step
     assert all(0.2 <= k.interval_s <= 0.5 for k in run.keyframes[1:])
     assert run.report["command_errors"] == 0
+    # the legs bend as the planner's do: the knees flex without varus or twist and the thighs
+    # do not roll (the animator's IK reached the last steps' targets with the knees at their
+    # 5° and 20° limits and the hips rolled 29°)
+    for k in run.keyframes:
+        for side in ("left", "right"):
+            knee, hip = k.pose.joint_angles(f"{side}_knee"), k.pose.joint_angles(f"{side}_hip")
+            assert max(abs(knee["x"]), abs(knee["z"]), abs(hip["z"])) < np.radians(2.0)
 
 
 @pytest.mark.parametrize("instruction", ["A person jumps happily", "sit on the chair",

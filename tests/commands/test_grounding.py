@@ -76,7 +76,8 @@ def test_a_support_point_in_the_air_is_reported():
 
 def test_standing_on_one_leg_says_where_the_centre_of_mass_is_and_how_to_fix_it():
     poser = Poser()
-    report = poser.execute(EndEffectorMovement("left_toes", (0, 0.1, 0.1)))
+    # the foot lifted (toes 10 cm forward and up can also be a heel-down dorsiflexion)
+    report = poser.execute(EndEffectorMovement("left_toes", (0, 0.2, 0.2)))
     balance = report.ground.balance
     assert balance is not None and not balance.inside
     assert set(balance.support) == {"right_ankle", "right_toes"}

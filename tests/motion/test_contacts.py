@@ -57,6 +57,17 @@ def test_planted_feet_stay_within_5_mm_and_flat(walk):
     assert plausibility(clean)["skating_ratio"] <= 0.02
 
 
+def test_planted_legs_bend_at_the_knee_without_varus_or_twist(walk, jump):
+    """The planner's knees only flex; the plants move the hips and the knees' flexion and
+    leave the knees' small hinges (±5° varus, ±20° twist) almost where they were, even where a
+    plant is out of the leg's reach (it was at both limits in most of the walk's frames)."""
+    rows = [SKELETON.index[f"{s}_knee"] - 1 for s in ("left", "right")]
+    for raw, clean in (walk, jump):
+        assert np.abs(raw.angles[:, rows, 1:]).max() == 0.0
+        varus, twist = (np.degrees(np.abs(clean.angles[:, rows, k])) for k in (1, 2))
+        assert varus.max() < 3.0 and twist.max() < 5.0
+
+
 def test_no_body_point_under_the_ground_after_the_clean_up(walk, jump):
     for raw, clean in (walk, jump):
         assert lowest_points(raw).min() < -0.003  # the interpolation dips: a real repair

@@ -79,8 +79,11 @@ PICTURE_PX = 96
 TOLERANCE_M = 0.02
 #: Joint movements tried per joint before moving on.
 TRIES_PER_JOINT = 2
-#: An ankle below this height (m) is planted: a support point of the pelvis command.
+#: An ankle below this height (m) is planted: a support point of the pelvis command, unless
+#: the pelvis's move takes its hip further from it than this share of the straight leg (the
+#: rear foot of a step, which lifts: as a support it would stretch the leg and twist it).
 PLANTED_ANKLE_M = 0.15
+SUPPORT_REACH = 0.98
 #: Joints whose targets each part chases, proximal first (their parents are in the part).
 PART_TARGETS: dict[str, tuple[str, ...]] = {
     part: part_commands(part)[0].choices for part in DESCRIBED_PARTS}
@@ -409,7 +412,9 @@ class BuiltinPlanner(ChatModel):
             pitch * side + np.array([0.0, yaw, 0.0]), 1)
         movement = _vec3(error, 3)
         support = tuple(f"{s}_ankle" for s in ("left", "right")
-                        if current[f"{s}_ankle"][1] < PLANTED_ANKLE_M)
+                        if current[f"{s}_ankle"][1] < PLANTED_ANKLE_M
+                        and np.linalg.norm(current[f"{s}_ankle"] - current[f"{s}_hip"] - error)
+                        <= SUPPORT_REACH * _leg_length(s))
         if support and abs(pitch) < 20:
             return PelvisWithSupport(rotation, movement, support)
         return PelvisWithoutSupport(rotation, movement)
@@ -462,6 +467,14 @@ class BuiltinPlanner(ChatModel):
             return None
         deg = float(np.degrees(np.arctan2(axis @ np.cross(v1, v2), v1 @ v2)))
         return JointRoll(root, round(deg, 1)) if abs(deg) > 3 else None
+
+
+@lru_cache(maxsize=2)
+def _leg_length(side: str) -> float:
+    """Hip to ankle of the straight standing leg (m)."""
+    rest = SKELETON.rest_agent
+    return float(np.linalg.norm(rest[SKELETON.index[f"{side}_ankle"]]
+                                - rest[SKELETON.index[f"{side}_hip"]]))
 
 
 def builtin_factory(argument: str | None, config: object) -> BuiltinPlanner:

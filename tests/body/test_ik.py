@@ -1,0 +1,56 @@
+"""The position IK bends a limb where a body bends: its small-range hinges (a knee's varus and
+twist) stay where they were unless only they can reach, for reachable and unreachable targets."""
+
+import numpy as np
+import pytest
+
+from freemotion.body import SKELETON
+from freemotion.body.ik import POSITION_TOLERANCE, PositionIK, Target, hinges_of
+from freemotion.body.kinematics import KinematicModel
+from freemotion.body.pose import Pose
+
+
+@pytest.fixture(scope="module")
+def ik() -> PositionIK:
+    return PositionIK(KinematicModel())
+
+
+def _knee(pose: Pose, side: str = "left") -> dict[str, float]:
+    return {k: float(np.degrees(v)) for k, v in pose.joint_angles(f"{side}_knee").items()}
+
+
+def _ankle(ik: PositionIK, pose: Pose) -> np.ndarray:
+    return ik.km.joint_positions(pose)[SKELETON.index["left_ankle"]]
+
+
+def test_a_reachable_foot_target_bends_the_knee_without_varus_or_twist(ik):
+    pose = Pose.standing()
+    goal = _ankle(ik, pose) + [0.12, 0.0, 0.15]  # the foot forward and up: the knee bends
+    res = ik.solve(pose, [Target("left_ankle", goal)], hinges_of(["left_hip", "left_knee"]))
+    assert res.residuals["left_ankle"] < POSITION_TOLERANCE
+    knee = _knee(res.pose)
+    assert knee["y"] > 20
+    assert abs(knee["x"]) < 0.5 and abs(knee["z"]) < 0.5  # the hinges of ±5° and ±20°
+
+
+def test_an_unreachable_foot_target_ends_with_a_straight_untwisted_leg(ik):
+    """6 cm beyond the leg's reach: the closest a straight leg comes, pointing at the target.
+    The bare least-squares minimum is a millimetre closer with the knee at its varus and
+    hyper-extension limits and twisted (what the contact clean-up's plants looked like)."""
+    pose = Pose.standing()
+    hip = ik.km.joint_positions(pose)[SKELETON.index["left_hip"]]
+    ankle = _ankle(ik, pose)
+    reach = float(np.linalg.norm(ankle - hip))
+    direction = np.array([0.35, 0.05, -1.0]) / np.linalg.norm([0.35, 0.05, -1.0])
+    goal = hip + direction * (reach + 0.06)
+    all_hinges = hinges_of(["left_hip", "left_knee"])
+    res = ik.solve(pose, [Target("left_ankle", goal)], all_hinges)
+    primary = [h for h in all_hinges if h != (SKELETON.index["left_knee"] - 1, 1)
+               and h != (SKELETON.index["left_knee"] - 1, 2)]
+    bare = ik.solve(pose, [Target("left_ankle", goal)], primary)
+    knee = _knee(res.pose)
+    assert abs(knee["x"]) < 1.0 and abs(knee["z"]) < 1.0
+    assert abs(np.degrees(res.pose.joint_angles("left_hip")["z"])) < 2.0
+    # as close as the leg comes with its knee flexing only, within a millimetre
+    assert res.residuals["left_ankle"] == pytest.approx(bare.residuals["left_ankle"], abs=1e-3)
+    assert 0.05 < res.residuals["left_ankle"] < 0.07
