@@ -219,3 +219,13 @@ def test_resume_from_a_damaged_state_names_the_file(tmp_path, damage):
         generate_keyframes("a person waves", llm="builtin", out_dir=tmp_path, image_size=SIZE,
                            resume=True)
     assert (tmp_path / "state.json").read_text() == damage  # left as it was
+
+
+def test_the_ik_setting_is_recorded_and_a_record_without_it_is_the_plain_ik():
+    from freemotion.agents.session import KeyframeSettings, SessionError
+
+    assert KeyframeSettings("a person waves").ik == "range_scaled"
+    assert KeyframeSettings.from_dict({"instruction": "a person waves"}).ik == "plain"
+    with pytest.raises(SessionError, match=r"^unknown ik 'twisted'; allowed: range_scaled, "
+                                           r"plain$"):
+        KeyframeSettings("a person waves", ik="twisted")

@@ -32,8 +32,9 @@ def _lines(run_dir: Path) -> list[dict]:
 def _replay_exactly(source: Path, out: Path) -> None:
     instruction, recorded = _recorded()
     run = generate_keyframes(instruction, llm=f"replay:{source}", out_dir=out)
-    # run.json predates the parser and feedback settings: the run's own ones are used
-    assert (run.settings.parser, run.settings.feedback) == ("strict", "plain")
+    # run.json predates the parser, feedback and IK settings: the run's own ones are used
+    assert (run.settings.parser, run.settings.feedback, run.settings.ik) == ("strict", "plain",
+                                                                          "plain")
     assert run.stop_reason == "done"
     assert run.report["model_calls"] == 53 and run.report["command_errors"] == 1
     got = json.loads((out / "keyframes.json").read_text())["keyframes"]
