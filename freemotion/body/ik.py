@@ -39,11 +39,11 @@ RESTARTS = 3
 RESTART_ITERATIONS = 40
 RESTART_MAX_HINGES = 9
 RESTART_SEED = 0
-#: The relax pass's weight (m² per squared scaled radian; a hinge's radians are scaled by its
-#: range over the largest range in the chain): one radian of the largest-range hinge away from
-#: the caller's pose weighs as 3.2 cm of distance to an unreachable target. A knee's 5° of varus
-#: (1.3 scaled radians) weighs as 4 cm and buys a millimetre or two of reach, so a leg that
-#: cannot reach its target ends straight, not twisted.
+#: The relax pass's weight for a reachable target (m² per squared scaled radian; a hinge's
+#: radians are scaled by its range over the largest range in the chain): a scaled radian of
+#: change weighs as 3.2 cm of distance. A knee's 5° of varus (1.3 scaled radians beside its
+#: flexion) weighs as 4 cm, so a knee asked for a point 2 cm beside its flexion's circle ends
+#: short of it rather than in varus. Also the least damping of a range-scaled descent.
 RELAX_WEIGHT = 1e-3
 RELAX_ITERATIONS = 40
 #: Hinges with less than this share of the largest range in the chain (a knee's varus and
@@ -51,8 +51,8 @@ RELAX_ITERATIONS = 40
 #: shoulder) stay where the relax pass leaves them while the others reach the target again.
 SMALL_RANGE_SHARE = 0.5
 #: Out of reach, the relax pass's weight is this share of the squared distance (m²) per
-#: squared scaled radian: a change of 0.3 scaled radian must win back a tenth of it (a
-#: centimetre of 10 cm), so no hinge swings far to come a little closer.
+#: squared scaled radian: a change of 0.3 scaled radian must win back 9 % of the squared
+#: distance (5 mm of 10 cm), so no hinge swings far to come a little closer.
 FAR_RELAX_SHARE = 1.0
 #: A small-range hinge moved by more than this (rad) by a descent gets the relax pass.
 RELAX_MIN = np.radians(0.5)
@@ -108,8 +108,8 @@ def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 @dataclass
 class _Problem:
     """One solve: the hinges that move (``rows``, ``cols`` into ``Pose.angles``), their limits
-    (rad), MuJoCo joint ids and step scales (range over the largest range among them), and the
-    target bodies and positions (MuJoCo world, m)."""
+    (rad), MuJoCo joint ids and step scales (range over the largest range among them), the
+    target bodies and positions (MuJoCo world, m), and the least Levenberg–Marquardt damping."""
 
     work: Pose
     rows: np.ndarray
