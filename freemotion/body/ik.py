@@ -89,12 +89,16 @@ def hinges_of(joints: tuple[str, ...] | list[str]) -> list[tuple[int, int]]:
 
 
 def range_shares(hinges: list[tuple[int, int]]) -> np.ndarray:
-    """Each hinge's range over the largest range among ``hinges`` (the IK's step scale); the
-    hinges under :data:`SMALL_RANGE_SHARE` are the chain's small-range ones."""
+    """Each hinge's range over the largest range among ``hinges`` (the IK's step scale)."""
     rows = np.array([h[0] for h in hinges], dtype=int)
     cols = np.array([h[1] for h in hinges], dtype=int)
     span = HINGE_HI[rows, cols] - HINGE_LO[rows, cols]
     return span / span.max()
+
+
+def small_range(hinges: list[tuple[int, int]]) -> np.ndarray:
+    """Mask of the chain's small-range hinges (under :data:`SMALL_RANGE_SHARE`)."""
+    return range_shares(hinges) < SMALL_RANGE_SHARE
 
 
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -181,11 +185,13 @@ class PositionIK:
         affects = self._affects(pb.bodies, pb.jnt_ids)
         lo, hi, scale, n = pb.lo, pb.hi, pb.scale, len(q)
 
-        def pull(q: np.ndarray) -> np.ndarray:  # the anchor's residual, in scaled coordinates
-            return np.zeros(n) if anchor is None else (anchor - q) / scale
+        def total_of(q: np.ndarray, cost: float) -> float:  # what the descent lowers
+            if anchor is None:
+                return cost
+            return cost + weight * float(np.sum(((anchor - q) / scale) ** 2))
 
         err, cost = self._evaluate(pb, q)
-        total = cost + weight * float(np.sum(pull(q) ** 2)) * (anchor is not None)
+        total = total_of(q, cost)
         lam = 1e-2
         it = 0
         for it in range(1, max_iterations + 1):  # noqa: B007 - the count is returned
@@ -209,8 +215,8 @@ class PositionIK:
                         dq[free] = jf.T @ np.linalg.solve(jf @ jf.T + lam * np.eye(len(e)), e)
                     else:
                         normal = jf.T @ jf + (lam + weight) * np.eye(int(free.sum()))
-                        dq[free] = np.linalg.solve(normal,
-                                                   jf.T @ e + weight * pull(q)[free])
+                        pull = ((anchor - q) / scale)[free]  # in scaled coordinates
+                        dq[free] = np.linalg.solve(normal, jf.T @ e + weight * pull)
                     dq *= scale
                     out = ((q <= lo + 1e-12) & (dq < 0)) | ((q >= hi - 1e-12) & (dq > 0))
                     if not out.any():
@@ -223,8 +229,7 @@ class PositionIK:
                     dq *= MAX_STEP / step
                 q_new = np.clip(q + dq, lo, hi)
                 err_new, cost_new = self._evaluate(pb, q_new)
-                total_new = cost_new + weight * float(np.sum(pull(q_new) ** 2)) * (
-                    anchor is not None)
+                total_new = total_of(q_new, cost_new)
                 if total_new < total:
                     q, err, accepted = q_new, err_new, True
                     improvement = total - total_new
@@ -277,14 +282,15 @@ class PositionIK:
                                                    anchor=out[big].copy())
             it += it2
             if np.sqrt(cost_p) > POSITION_TOLERANCE:
-                return self._trade_all(pb, sub, q, cost, q0, small, max_iterations, it)
+                q, cost, it3 = self._trade_all(pb, sub, q, cost, q0, small, max_iterations)
+                return q, cost, it + it3
             out[big], cost_b = polished, cost_p
         self._evaluate(pb, out)
         return out, cost_b, it
 
     def _trade_all(self, pb: _Problem, sub: _Problem, q: np.ndarray, cost: float,
-                   q0: np.ndarray, small: np.ndarray, max_iterations: int,
-                   it: int) -> tuple[np.ndarray, float, int]:
+                   q0: np.ndarray, small: np.ndarray,
+                   max_iterations: int) -> tuple[np.ndarray, float, int]:
         """A reachable target the large-range hinges do not reach alone: the trade over every
         hinge, then the large-range ones reach again; kept when :meth:`_objective` is lower
         than ``q``'s."""
@@ -297,7 +303,7 @@ class PositionIK:
         if self._objective(pb, out, cost2, q0, small) <= self._objective(pb, q, cost, q0, small):
             q, cost = out, cost2
         self._evaluate(pb, q)
-        return q, cost, it + it2 + it3
+        return q, cost, it2 + it3
 
     def solve(self, pose: Pose, targets: list[Target], hinges: list[tuple[int, int]],
               max_iterations: int = 100) -> IKResult:
@@ -321,7 +327,7 @@ class PositionIK:
                       RELAX_WEIGHT if self.range_scaled else 1e-6)
         q0 = np.clip(work.angles[rows, cols], lo, hi)
         q, cost, it = self._descend(pb, q0, max_iterations)
-        first = q
+        restarted = False  # the answer came from a retry or a restart
         one_sided = (span > np.radians(90)) & ((lo > -np.radians(10)) | (hi < np.radians(10)))
         n_limits = self._count_limits(q, lo, hi, q0)
         stuck = self._count_limits(q, lo, hi, q0, one_sided) > 0
@@ -337,7 +343,7 @@ class PositionIK:
                 (ok1 and self._count_limits(q2, lo, hi, q0) < n_limits) or
                 (not ok1 and cost2 < cost - 1e-12)))
             if better:
-                q, cost = q2, cost2
+                q, cost, restarted = q2, cost2, True
         if np.sqrt(cost) > POSITION_TOLERANCE and len(q) <= RESTART_MAX_HINGES:
             # Joint limits can trap a descent in a local minimum: a few deterministic restarts
             # from spread-out starts inside the ranges; keep the best.
@@ -347,12 +353,12 @@ class PositionIK:
                 q2, cost2, it2 = self._descend(pb, seed, RESTART_ITERATIONS)
                 it += it2
                 if cost2 < cost - 1e-12:
-                    q, cost = q2, cost2
+                    q, cost, restarted = q2, cost2, True
                 if np.sqrt(cost) <= POSITION_TOLERANCE:
                     break
-        small = scale < SMALL_RANGE_SHARE
-        if self.range_scaled and (q is not first or np.any(small & (np.abs(q - q0) > RELAX_MIN))):
-            q, cost, it3 = self._relax(pb, q, cost, q0, small, q is not first, max_iterations)
+        small = small_range(hinges)
+        if self.range_scaled and (restarted or np.any(small & (np.abs(q - q0) > RELAX_MIN))):
+            q, cost, it3 = self._relax(pb, q, cost, q0, small, restarted, max_iterations)
             it += it3
         work.angles[rows, cols] = q
         pos = self.km.joint_positions(work)

@@ -3,7 +3,7 @@
 Targets are reachable by construction: for the movement commands a random configuration of the
 command's own chain gives the target position, each hinge a body bends by uniform inside the
 middle 60 % of its range and the small-range ones (a knee's varus and twist:
-:func:`~freemotion.body.ik.range_shares`) at 0; pelvis moves are small random
+:func:`~freemotion.body.ik.small_range`) at 0; pelvis moves are small random
 translations/rotations of a bent-knee stance with both feet as support points. Latency is the
 wall time of :meth:`Poser.execute` on a parsed command.
 """
@@ -16,7 +16,7 @@ from collections.abc import Iterator
 import numpy as np
 
 from freemotion.body.frames import mj_to_agent
-from freemotion.body.ik import SMALL_RANGE_SHARE, hinges_of, range_shares
+from freemotion.body.ik import hinges_of, small_range
 from freemotion.body.pose import HINGE_HI, HINGE_LO, Pose
 from freemotion.body.skeleton import SKELETON
 from freemotion.commands import catalog
@@ -37,8 +37,8 @@ from freemotion.commands.types import (
 def _random_chain_pose(rng: np.random.Generator, base: Pose, chain: tuple[str, ...]) -> Pose:
     pose = base.copy()
     hinges = hinges_of(chain)
-    for (r, c), share in zip(hinges, range_shares(hinges), strict=True):
-        if share < SMALL_RANGE_SHARE:
+    for (r, c), small in zip(hinges, small_range(hinges), strict=True):
+        if small:
             continue
         lo, hi = HINGE_LO[r, c], HINGE_HI[r, c]
         mid, half = (lo + hi) / 2, (hi - lo) / 2 * 0.6
