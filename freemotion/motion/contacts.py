@@ -29,8 +29,11 @@ repairs a clip in four passes, all in the MuJoCo world frame (Z up, metres):
    frames, where a contact neither starts nor ends), turning about the end of the sole that
    stays down (the heel while the toes are up, the toes while the heel is up), so it never
    slaps down in the air nor digs in. The horizontal position blends over the longer
-   :data:`HORIZONTAL_EASE_S` (next to a flight phase over :data:`EASE_S` too): a foot comes
-   over its spot before it comes down and lifts before it swings away. Between two keyframes
+   :data:`HORIZONTAL_EASE_S` (next to a flight phase over :data:`EASE_S` too): a foot lifts
+   before it swings away. From the last keyframe that swings an effector away from its next
+   contact's spot, it follows a swing path (:func:`_swing_paths`) to the spot and comes down
+   onto it from above; no blend reaches over a keyframe that puts the effector away from its
+   spot, so such keyframes stay where they are. Between two keyframes
    that put an effector at the same place (down at one of them) its frames that are not
    planted keep that horizontal position, their height and orientation interpolated (a heel
    rising before toe-off does not slide). Where a planted limb cannot reach down to its
@@ -57,6 +60,7 @@ from freemotion.body.kinematics import KinematicModel, colliding_geoms, geom_low
 from freemotion.body.pose import HINGE_HI, HINGE_LO, Pose
 from freemotion.body.skeleton import SKELETON
 from freemotion.motion.clip import Clip, shared_kinematics
+from freemotion.motion.splines import hermite_curve
 
 #: (N, 2) world x, y (m) → (N,) surface height (m), MuJoCo frame.
 Surface = Callable[[np.ndarray], np.ndarray]
@@ -92,6 +96,9 @@ TOES_UP_MAX_DEG = 45.0
 CLEAR_TOL_M = 0.001
 #: Root lifts are spread over this time on each side of a deficit (s).
 LIFT_SPREAD_S = 0.15
+#: A swinging effector comes down onto its next contact no lower than this times its
+#: horizontal distance from the spot (m/m; 0.5: a descent of at most 27 degrees).
+APPROACH_SLOPE = 0.5
 
 
 @dataclass(frozen=True)
@@ -366,6 +373,10 @@ def clean_contacts(clip: Clip, surface: Surface | None = None,
     rest = _rest_sole_offsets(km, geo, effectors)
     pivots = _sole_pivots(km, effectors)
     plans: dict[str, tuple[np.ndarray, ...]] = {}
+    holds = {eff.joint: _held_frames(clip, clear0[:, geo.of_effector[eff.joint]].min(axis=1),
+                                     planted[eff.joint], airborne, eff) for eff in effectors}
+    keys = sorted(int(k) for k in clip.meta.get("keyframe_frames", []) if 0 <= int(k) < n)
+    swings: dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
     for eff in effectors:
         mask = planted[eff.joint]
         ji = SKELETON.index[eff.joint]
@@ -377,8 +388,10 @@ def clean_contacts(clip: Clip, surface: Surface | None = None,
         rot_goal = np.tile(np.eye(3), (n, 1, 1))
         w_h = np.zeros(n)
         goal_h = np.zeros((n, 3))
-        keyset = set(int(k) for k in clip.meta.get("keyframe_frames", []))
+        easing_in = np.zeros(n, dtype=bool)  # w_h is a blend towards the next contact
+        keyset = set(keys)
         runs = _runs(mask)
+        raw = np.stack([km.joint_positions(p)[ji] for p in poses])  # (T, 3) as interpolated
         for r, (s, e) in enumerate(runs):
             frames = range(s, e + 1)
             at = next((f for f in frames if f in keyset), None)
@@ -400,11 +413,17 @@ def clean_contacts(clip: Clip, surface: Surface | None = None,
                 ease, min(ease_h_long, gap_in // 2))
             ease_out = ease if airborne[e + 1:e + ease_h_long + 1].any() else max(
                 ease, min(ease_h_long, gap_out // 2))
+            # a keyframe that swings the effector away from here is where the keyframe put it
+            away = next((k for k in keys if e < k < e + gap_out + 1 and np.linalg.norm(
+                raw[k, :2] - point[:2]) > PLANT_SLIDE_M), None)
+            if away is not None:
+                ease_out = min(ease_out, away - e - 1)
             for f in range(max(0, s - ease_in), min(n - 1, e + ease_out) + 1):
                 wh = 0.0 if airborne[f] and not (s <= f <= e) else _ramp(f, s, e, ease_in,
                                                                          ease_out)
                 if wh > w_h[f] and rules.hold_place:
                     w_h[f], goal_h[f] = wh, point
+                    easing_in[f] = f < s
             lo, hi = max(0, s - ease), min(n - 1, e + ease)
             for f in range(lo, hi + 1):
                 wf = 0.0 if airborne[f] and not (s <= f <= e) else _ramp(f, s, e, ease, ease)
@@ -421,9 +440,13 @@ def clean_contacts(clip: Clip, surface: Surface | None = None,
                     goal[f] = point
                     if rot is not None:  # one heading, or the foot's own when it may pivot
                         rot_goal[f] = rot if own is None else _flat_rotation(own[f])
+        if rules.hold_place:
+            path, spot, rise, swinging = _swing_paths(
+                runs, report.spans[-len(runs):] if runs else [], holds[eff.joint], keys, raw, fps)
+            # the swing's path leads the effector to its spot: no blend towards it before
+            w_h[easing_in & swinging] = 0.0
+            swings[eff.joint] = (path, spot, rise)
         plans[eff.joint] = (w, w_rot, goal, rot_goal, w_h, goal_h)
-    holds = {eff.joint: _held_frames(clip, clear0[:, geo.of_effector[eff.joint]].min(axis=1),
-                                     planted[eff.joint], airborne, eff) for eff in effectors}
 
     def plant(base: list[Pose]) -> tuple[list[Pose], np.ndarray]:
         """The poses with every plan reached by IK, and per frame how far (m) the planted
@@ -434,7 +457,10 @@ def clean_contacts(clip: Clip, surface: Surface | None = None,
             w, w_rot, goal, rot_goal, w_h, goal_h = plans[eff.joint]
             ji = SKELETON.index[eff.joint]
             held_at = holds[eff.joint]
-            for f in np.flatnonzero((w > 0) | (held_at >= 0) | (w_h > 0)):
+            path, spot, rise = swings.get(eff.joint, (np.full((n, 2), np.nan),
+                                                      np.full((n, 3), np.nan), np.zeros(n)))
+            swing = ~np.isnan(path[:, 0])
+            for f in np.flatnonzero((w > 0) | (held_at >= 0) | (w_h > 0) | swing):
                 have = km.joint_positions(out[f])[ji]
                 have_rot = km.body_rotations()[ji]
                 rot_t: np.ndarray | None = None
@@ -453,6 +479,10 @@ def clean_contacts(clip: Clip, surface: Surface | None = None,
                     want = goal[f] + rot_goal[f] @ pivot - rot_t @ pivot
                 target = w[f] * want + (1.0 - w[f]) * have
                 target[:2] = w_h[f] * want[:2] + (1.0 - w_h[f]) * have[:2]
+                if swing[f]:  # on the swing's path (the sole's pivot as it comes down),
+                    target[:2] = path[f] + w[f] * (want[:2] - goal[f][:2])  # from above
+                    away = float(np.linalg.norm(target[:2] - spot[f, :2]))
+                    target[2] = max(target[2], spot[f, 2] + min(rise[f], APPROACH_SLOPE * away))
                 if held_at[f] >= 0:
                     target[:2] = km.joint_positions(out[held_at[f]])[ji][:2]
                 out[f] = solver.reach(out[f], eff, target, rot_t)
@@ -503,6 +533,47 @@ def clean_contacts(clip: Clip, surface: Surface | None = None,
     out.meta["contacts"] = report.to_dict()
     return out, report
 
+
+
+def _swing_paths(runs: list[tuple[int, int]], spans: Sequence[ContactSpan], held: np.ndarray,
+                 keys: Sequence[int], raw: np.ndarray, fps: float
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Where an effector comes down onto its next contact: (T, 2) its horizontal path (world
+    x, y, m; NaN where there is none), (T, 3) the spot it comes down onto (NaN likewise),
+    (T,) the height (m) above the spot it comes down from, and (T,) the frames between two
+    contacts that have such a path.
+
+    From the last keyframe before a contact that puts the effector more than
+    :data:`PLANT_SLIDE_M` from the contact's spot to the contact's first frame, the effector
+    follows a cubic Hermite curve from where that keyframe put it, at its interpolated
+    velocity there, to the spot, reached at rest: it passes that keyframe exactly and comes
+    over the spot as it comes down. It comes down from above, no lower than
+    :data:`APPROACH_SLOPE` times its horizontal distance from the spot (capped at the
+    keyframe's height above the spot), so it does not glide in along the
+    ground. ``raw`` (T, 3) are its interpolated positions."""
+    n = len(raw)
+    path = np.full((n, 2), np.nan)
+    spots = np.full((n, 3), np.nan)
+    rise = np.zeros(n)
+    swinging = np.zeros(n, dtype=bool)
+    for r in range(len(runs) - 1):
+        a, b = runs[r][1], runs[r + 1][0]
+        while b - 1 > a and held[b - 1] >= 0:
+            b -= 1
+        spot = np.array(spans[r + 1].point)
+        away = [k for k in keys
+                if a < k < b and np.linalg.norm(raw[k, :2] - spot[:2]) > PLANT_SLIDE_M]
+        if not away:
+            continue
+        swinging[a + 1:runs[r + 1][0]] = True
+        last = away[-1]
+        v = (raw[min(last + 1, n - 1), :2] - raw[max(last - 1, 0), :2]) * fps / 2.0
+        frames = np.arange(last + 1, b)
+        path[frames] = hermite_curve(np.array([last, b]) / fps, np.stack([raw[last, :2], spot[:2]]),
+                                     np.stack([v, np.zeros(2)]), frames / fps)
+        spots[frames] = spot
+        rise[frames] = max(0.0, float(raw[last, 2] - spot[2]))
+    return path, spots, rise, swinging
 
 
 def _held_frames(clip: Clip, clearance: np.ndarray, planted: np.ndarray, airborne: np.ndarray,

@@ -13,7 +13,10 @@ from freemotion.body.skeleton import SKELETON
 from freemotion.motion.clip import Clip, shared_kinematics
 from freemotion.motion.contacts import (
     AIRBORNE_CLEARANCE_M,
+    APPROACH_SLOPE,
     CLEAR_TOL_M,
+    PLANT_CLEARANCE_M,
+    PLANT_SLIDE_M,
     clean_contacts,
     detect_contacts,
     plant_errors,
@@ -55,6 +58,37 @@ def test_planted_feet_stay_within_5_mm_and_flat(walk):
     # before the clean-up the same contacts slide (the interpolation drifts between keyframes)
     assert max(plant_errors(raw, s).max() for s in feet) > 0.02
     assert plausibility(clean)["skating_ratio"] <= 0.02
+
+
+def test_a_swinging_foot_passes_its_keyframes_and_comes_down_onto_its_spot(walk):
+    """Every keyframe that has a foot in the air away from its contacts' spots keeps it where
+    the keyframe put it; after the last such keyframe the foot comes down onto its next contact
+    from above, not low along the ground."""
+    raw, clean = walk
+    planted = detect_contacts(raw)
+    _, report = clean_contacts(raw)
+    before, after = raw.joint_positions(), clean.joint_positions()
+    keys = [int(k) for k in raw.meta["keyframe_frames"]]
+    km = shared_kinematics()
+    checked = 0
+    for joint in ("left_ankle", "right_ankle"):
+        j = SKELETON.index[joint]
+        bodies = [km.layout.body_ids[SKELETON.index[b]] for b in (joint, joint[:-5] + "toes")]
+        geoms = np.flatnonzero(np.isin(km.model.geom_bodyid, bodies))
+        spots = np.array([sp.point[:2] for sp in report.spans if sp.effector == joint])
+        for k in keys:
+            km.set_pose(raw.pose(k))
+            off = np.linalg.norm(spots - before[k, j, :2], axis=1).min() > PLANT_SLIDE_M
+            if off and lowest_geom_point(km.model, km.data, geoms) > PLANT_CLEARANCE_M:
+                assert np.linalg.norm(after[k, j, :2] - before[k, j, :2]) < 0.005, (joint, k)
+                checked += 1
+        for span in (s for s in report.spans if s.effector == joint and s.start > 0):
+            last = max(k for k in keys if k < span.start and not planted[joint][k])
+            height = after[last + 1:span.start, j, 2] - span.point[2]
+            away = np.linalg.norm(after[last + 1:span.start, j, :2] - span.point[:2], axis=1)
+            cap = before[last, j, 2] - span.point[2]
+            assert np.all(height >= np.minimum(cap, APPROACH_SLOPE * away) - 0.002), span
+    assert checked >= 6  # the walk's passing keyframes (the old clean-up moved them 15 cm)
 
 
 def test_planted_legs_bend_at_the_knee_without_varus_or_twist(walk, jump):
