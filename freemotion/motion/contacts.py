@@ -96,9 +96,19 @@ TOES_UP_MAX_DEG = 45.0
 CLEAR_TOL_M = 0.001
 #: Root lifts are spread over this time on each side of a deficit (s).
 LIFT_SPREAD_S = 0.15
-#: A swinging effector comes down onto its next contact no lower than this times its
-#: horizontal distance from the spot (m/m; 0.5: a descent of at most 27 degrees).
-APPROACH_SLOPE = 0.5
+#: A swinging effector comes down onto its next contact no lower than its height above the
+#: spot at its last keyframe times (share of that keyframe's horizontal distance from the
+#: spot still to go) ** this. Its path comes to rest at the spot, the distance left falling as
+#: the square of the time left, so 0.5 brings the heel down at a steady vertical speed (a heel
+#: strike); 1 (a straight line) floated it down the last centimetres with the toes low and
+#: still moving, and a height kept until 27 degrees from the spot (a slope) dropped it late.
+DESCENT_POWER = 0.5
+
+
+def descent(share: float) -> float:
+    """Height share (of the last keyframe's above the spot) below which a swinging effector
+    does not come while ``share`` of its horizontal distance to the spot is left."""
+    return float(np.clip(share, 0.0, 1.0)) ** DESCENT_POWER
 
 
 @dataclass(frozen=True)
@@ -376,7 +386,7 @@ def clean_contacts(clip: Clip, surface: Surface | None = None,
     holds = {eff.joint: _held_frames(clip, clear0[:, geo.of_effector[eff.joint]].min(axis=1),
                                      planted[eff.joint], airborne, eff) for eff in effectors}
     keys = sorted(int(k) for k in clip.meta.get("keyframe_frames", []) if 0 <= int(k) < n)
-    swings: dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+    swings: dict[str, _Swings] = {}
     for eff in effectors:
         mask = planted[eff.joint]
         ji = SKELETON.index[eff.joint]
@@ -441,11 +451,9 @@ def clean_contacts(clip: Clip, surface: Surface | None = None,
                     if rot is not None:  # one heading, or the foot's own when it may pivot
                         rot_goal[f] = rot if own is None else _flat_rotation(own[f])
         if rules.hold_place:
-            path, spot, rise, swinging = _swing_paths(
+            swings[eff.joint] = sw = _swing_paths(
                 runs, report.spans[-len(runs):] if runs else [], holds[eff.joint], keys, raw, fps)
-            # the swing's path leads the effector to its spot: no blend towards it before
-            w_h[easing_in & swinging] = 0.0
-            swings[eff.joint] = (path, spot, rise)
+            w_h[easing_in & sw.between] = 0.0  # the path leads it to its spot: no blend there
         plans[eff.joint] = (w, w_rot, goal, rot_goal, w_h, goal_h)
 
     def plant(base: list[Pose]) -> tuple[list[Pose], np.ndarray]:
@@ -457,9 +465,8 @@ def clean_contacts(clip: Clip, surface: Surface | None = None,
             w, w_rot, goal, rot_goal, w_h, goal_h = plans[eff.joint]
             ji = SKELETON.index[eff.joint]
             held_at = holds[eff.joint]
-            path, spot, rise = swings.get(eff.joint, (np.full((n, 2), np.nan),
-                                                      np.full((n, 3), np.nan), np.zeros(n)))
-            swing = ~np.isnan(path[:, 0])
+            sw = swings.get(eff.joint) or _Swings.none(n)
+            swing = ~np.isnan(sw.path[:, 0])
             for f in np.flatnonzero((w > 0) | (held_at >= 0) | (w_h > 0) | swing):
                 have = km.joint_positions(out[f])[ji]
                 have_rot = km.body_rotations()[ji]
@@ -480,9 +487,9 @@ def clean_contacts(clip: Clip, surface: Surface | None = None,
                 target = w[f] * want + (1.0 - w[f]) * have
                 target[:2] = w_h[f] * want[:2] + (1.0 - w_h[f]) * have[:2]
                 if swing[f]:  # on the swing's path (the sole's pivot as it comes down),
-                    target[:2] = path[f] + w[f] * (want[:2] - goal[f][:2])  # from above
-                    away = float(np.linalg.norm(target[:2] - spot[f, :2]))
-                    target[2] = max(target[2], spot[f, 2] + min(rise[f], APPROACH_SLOPE * away))
+                    target[:2] = sw.path[f] + w[f] * (want[:2] - goal[f][:2])  # from above
+                    left = float(np.linalg.norm(target[:2] - sw.spot[f, :2])) / sw.reach[f]
+                    target[2] = max(target[2], sw.spot[f, 2] + sw.rise[f] * descent(left))
                 if held_at[f] >= 0:
                     target[:2] = km.joint_positions(out[held_at[f]])[ji][:2]
                 out[f] = solver.reach(out[f], eff, target, rot_t)
@@ -535,27 +542,39 @@ def clean_contacts(clip: Clip, surface: Surface | None = None,
 
 
 
+@dataclass(frozen=True)
+class _Swings:
+    """Where one effector comes down onto its contacts (:func:`_swing_paths`), per frame:
+    its horizontal path (T, 2) (world x, y, m; NaN where there is none), the spot it comes
+    down onto (T, 3), its last keyframe's height above that spot (T,) and horizontal distance
+    from it (T,) (m), and the frames between two contacts that have a path (T,)."""
+
+    path: np.ndarray
+    spot: np.ndarray
+    rise: np.ndarray
+    reach: np.ndarray
+    between: np.ndarray
+
+    @classmethod
+    def none(cls, n: int) -> _Swings:
+        return cls(np.full((n, 2), np.nan), np.full((n, 3), np.nan), np.zeros(n), np.ones(n),
+                   np.zeros(n, dtype=bool))
+
+
 def _swing_paths(runs: list[tuple[int, int]], spans: Sequence[ContactSpan], held: np.ndarray,
-                 keys: Sequence[int], raw: np.ndarray, fps: float
-                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Where an effector comes down onto its next contact: (T, 2) its horizontal path (world
-    x, y, m; NaN where there is none), (T, 3) the spot it comes down onto (NaN likewise),
-    (T,) the height (m) above the spot it comes down from, and (T,) the frames between two
-    contacts that have such a path.
+                 keys: Sequence[int], raw: np.ndarray, fps: float) -> _Swings:
+    """How an effector comes down onto each of its contacts after the first.
 
     From the last keyframe before a contact that puts the effector more than
     :data:`PLANT_SLIDE_M` from the contact's spot to the contact's first frame, the effector
     follows a cubic Hermite curve from where that keyframe put it, at its interpolated
-    velocity there, to the spot, reached at rest: it passes that keyframe exactly and comes
-    over the spot as it comes down. It comes down from above, no lower than
-    :data:`APPROACH_SLOPE` times its horizontal distance from the spot (capped at the
-    keyframe's height above the spot), so it does not glide in along the
-    ground. ``raw`` (T, 3) are its interpolated positions."""
+    velocity there (``raw``, (T, 3): its interpolated positions), to the spot, reached at
+    rest: it passes that keyframe exactly and comes over the spot as it comes down. It comes
+    down from above, no lower than :func:`descent` of the share of the keyframe's horizontal
+    distance from the spot still to go, times the keyframe's height above the spot, so it
+    does not glide in along the ground."""
     n = len(raw)
-    path = np.full((n, 2), np.nan)
-    spots = np.full((n, 3), np.nan)
-    rise = np.zeros(n)
-    swinging = np.zeros(n, dtype=bool)
+    out = _Swings.none(n)
     for r in range(len(runs) - 1):
         a, b = runs[r][1], runs[r + 1][0]
         while b - 1 > a and held[b - 1] >= 0:
@@ -565,15 +584,17 @@ def _swing_paths(runs: list[tuple[int, int]], spans: Sequence[ContactSpan], held
                 if a < k < b and np.linalg.norm(raw[k, :2] - spot[:2]) > PLANT_SLIDE_M]
         if not away:
             continue
-        swinging[a + 1:runs[r + 1][0]] = True
+        out.between[a + 1:runs[r + 1][0]] = True
         last = away[-1]
         v = (raw[min(last + 1, n - 1), :2] - raw[max(last - 1, 0), :2]) * fps / 2.0
         frames = np.arange(last + 1, b)
-        path[frames] = hermite_curve(np.array([last, b]) / fps, np.stack([raw[last, :2], spot[:2]]),
-                                     np.stack([v, np.zeros(2)]), frames / fps)
-        spots[frames] = spot
-        rise[frames] = max(0.0, float(raw[last, 2] - spot[2]))
-    return path, spots, rise, swinging
+        out.path[frames] = hermite_curve(np.array([last, b]) / fps,
+                                         np.stack([raw[last, :2], spot[:2]]),
+                                         np.stack([v, np.zeros(2)]), frames / fps)
+        out.spot[frames] = spot
+        out.rise[frames] = max(0.0, float(raw[last, 2] - spot[2]))
+        out.reach[frames] = max(float(np.linalg.norm(raw[last, :2] - spot[:2])), 1e-9)
+    return out
 
 
 def _held_frames(clip: Clip, clearance: np.ndarray, planted: np.ndarray, airborne: np.ndarray,

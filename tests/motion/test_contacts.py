@@ -13,11 +13,11 @@ from freemotion.body.skeleton import SKELETON
 from freemotion.motion.clip import Clip, shared_kinematics
 from freemotion.motion.contacts import (
     AIRBORNE_CLEARANCE_M,
-    APPROACH_SLOPE,
     CLEAR_TOL_M,
     PLANT_CLEARANCE_M,
     PLANT_SLIDE_M,
     clean_contacts,
+    descent,
     detect_contacts,
     plant_errors,
 )
@@ -65,7 +65,6 @@ def test_a_swinging_foot_passes_its_keyframes_and_comes_down_onto_its_spot(walk)
     the keyframe put it; after the last such keyframe the foot comes down onto its next contact
     from above, not low along the ground."""
     raw, clean = walk
-    planted = detect_contacts(raw)
     _, report = clean_contacts(raw)
     before, after = raw.joint_positions(), clean.joint_positions()
     keys = [int(k) for k in raw.meta["keyframe_frames"]]
@@ -83,11 +82,15 @@ def test_a_swinging_foot_passes_its_keyframes_and_comes_down_onto_its_spot(walk)
                 assert np.linalg.norm(after[k, j, :2] - before[k, j, :2]) < 0.005, (joint, k)
                 checked += 1
         for span in (s for s in report.spans if s.effector == joint and s.start > 0):
-            last = max(k for k in keys if k < span.start and not planted[joint][k])
-            height = after[last + 1:span.start, j, 2] - span.point[2]
-            away = np.linalg.norm(after[last + 1:span.start, j, :2] - span.point[:2], axis=1)
-            cap = before[last, j, 2] - span.point[2]
-            assert np.all(height >= np.minimum(cap, APPROACH_SLOPE * away) - 0.002), span
+            spot = np.array(span.point)
+            last = max(k for k in keys if k < span.start
+                       and np.linalg.norm(before[k, j, :2] - spot[:2]) > PLANT_SLIDE_M)
+            height = after[last + 1:span.start, j, 2] - spot[2]
+            left = np.linalg.norm(after[last + 1:span.start, j, :2] - spot[:2], axis=1)
+            reach = np.linalg.norm(before[last, j, :2] - spot[:2])
+            floor = (before[last, j, 2] - spot[2]) * np.array([descent(x / reach) for x in left])
+            assert np.all(height >= floor - 0.002), span
+            assert np.all(np.diff(left) <= 1e-6), span  # towards the spot all the way
     assert checked >= 6  # the walk's passing keyframes (the old clean-up moved them 15 cm)
 
 
