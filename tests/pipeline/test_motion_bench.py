@@ -42,9 +42,8 @@ def test_the_neutral_walk_moves_like_the_cmu_walks(rows):
 
 def test_the_neutral_run_is_a_run(rows):
     after = rows["run"]["after"]
-    # it starts and stops at rest: its running speed is that of its full steps (the goal
-    # below, 2.5 m/s, is missed by 0.05: the tracker keeps up with 2.55 m/s, not 2.6)
-    assert after["cruise_speed_m_s"] >= 2.4 and 150 <= after["cadence_steps_min"] <= 200
+    # it starts and stops at rest: its running speed is that of its full steps
+    assert 150 <= after["cadence_steps_min"] <= 200
     assert after["speed_m_s"] < after["cruise_speed_m_s"]
     assert after["penetration_mm"] <= 2.0 and after["arm_leg_correlation"] < -0.8
     assert rows["jump"]["after"]["float_mm"] > 10  # the flight is kept
@@ -56,11 +55,8 @@ def test_the_neutral_run_does_not_skate_and_pumps_its_arms_as_the_cmu_run(rows):
     assert 0.25 <= after["arm_swing_m"] <= 0.6  # the CMU run 0.38, the walks 0.50-0.57
 
 
-@pytest.mark.xfail(strict=True, reason="issue 16: the run's full steps go at 2.45 m/s; the "
-                   "tracked body keeps up with them on 9 seeds of 9, and fell on 2 of 9 when "
-                   "they went at 2.50")
 def test_the_neutral_run_goes_at_running_speed(rows):
-    assert rows["run"]["after"]["cruise_speed_m_s"] >= 2.5
+    assert rows["run"]["after"]["cruise_speed_m_s"] >= 2.5  # CMU 02_03: 2.51
 
 
 def test_the_neutral_run_is_as_smooth_as_the_cmu_run(rows):
