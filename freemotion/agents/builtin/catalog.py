@@ -160,7 +160,7 @@ RUN_PHASE_S = 0.1
 #: The neutral run's full-step speed (m/s; its full gait cycles go at 2.52, CMU 02_03 2.51):
 #: the sampling tracker holds it on about one seed in two, as it holds 2.55 (cycles at 2.45)
 #: on seeds its parameters were not chosen on; at 3 m/s it fell 0.5 m behind
-#: (2026-12-24-run-from-standing.md, 2026-12-25-swing-paths.md).
+#: (2026-12-24-run-from-standing.md, 2026-12-24-swing-paths.md).
 RUN_SPEED = 2.62
 #: The speed (m/s) of a step at full pace: a stance leg's sweep from landing to push-off
 #: carries the pelvis about 0.6 m in the 0.2 s of the stance, and a flight goes as fast.
