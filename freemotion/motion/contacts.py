@@ -18,7 +18,9 @@ repairs a clip in four passes, all in the MuJoCo world frame (Z up, metres):
    speed), in flight only above that, its feet kept on their own path and not flattened
    when on their toes.
 2. **Lift the body** where a part that is no end effector (a knee, the pelvis) is under the
-   surface: the root rises by a smooth bump that covers the deficit (no pop).
+   surface: the root rises by a smooth bump that covers the deficit (no pop). Then **seat
+   it** (keyframe clips): where the pelvis and thighs rest on a surface the root goes straight
+   from one seated keyframe's place to the next (:func:`_seat`).
 3. **Plant** by IK on the limb (:class:`~freemotion.body.ik.PositionIK` on the hip and knee, or
    the shoulder and elbow): a planted effector is held at one world point for the whole
    contact (where a keyframe put it), a planted foot flat (level, its own heading) with its sole
@@ -96,6 +98,8 @@ TOES_UP_MAX_DEG = 45.0
 CLEAR_TOL_M = 0.001
 #: Root lifts are spread over this time on each side of a deficit (s).
 LIFT_SPREAD_S = 0.15
+#: The bodies a seated (or lying) body rests on: the pelvis and the thighs.
+SEAT_BODIES = ("pelvis", "left_hip", "right_hip")
 #: A swinging effector comes down onto its next contact no lower than its height above the
 #: spot at its last keyframe times (share of that keyframe's horizontal distance from the
 #: spot still to go) ** this. Its path comes to rest at the spot, the distance left falling as
@@ -165,7 +169,8 @@ FOOT_EFFECTORS: tuple[Effector, ...] = tuple(e for e in EFFECTORS if e.flat)
 
 @dataclass(frozen=True)
 class ContactSpan:
-    """Frames ``start`` … ``end`` (inclusive) in which ``effector`` is planted at ``point``."""
+    """Frames ``start`` … ``end`` (inclusive) in which ``effector`` is planted at ``point``
+    (MuJoCo world, m; a seated pelvis's: its horizontal place and the surface's height)."""
 
     effector: str
     start: int
@@ -181,6 +186,8 @@ class ContactReport:
     and the ground penetration left (m, positive = under the surface)."""
 
     spans: list[ContactSpan] = field(default_factory=list)
+    #: the pelvis resting on a surface (:data:`SEAT_BODIES`, effector ``"pelvis"``)
+    seated: list[ContactSpan] = field(default_factory=list)
     lifted_frames: int = 0
     lowered_frames: int = 0
     max_plant_error_m: float = 0.0
@@ -188,6 +195,7 @@ class ContactReport:
 
     def to_dict(self) -> dict:
         return {"spans": [[s.effector, s.start, s.end] for s in self.spans],
+                "seated": [[s.start, s.end] for s in self.seated],
                 "lifted_frames": self.lifted_frames, "lowered_frames": self.lowered_frames,
                 "max_plant_error_mm": round(1000.0 * self.max_plant_error_m, 3),
                 "residual_penetration_mm": round(1000.0 * self.residual_penetration_m, 3)}
@@ -206,6 +214,7 @@ class _Geometry:
         body_of = {int(km.layout.body_ids[SKELETON.index[n]]): n for n in SKELETON.names}
         names = [body_of.get(int(m.geom_bodyid[g]), "") for g in self.geoms]
         self.of_effector = {e.joint: np.array([n in e.bodies for n in names]) for e in EFFECTORS}
+        self.seat = np.array([n in SEAT_BODIES for n in names])
         self.km = km
 
     def lowest(self, pose: Pose) -> tuple[np.ndarray, np.ndarray]:
@@ -376,6 +385,8 @@ def clean_contacts(clip: Clip, surface: Surface | None = None,
     for i in np.flatnonzero(lift > 0):
         poses[i].root_pos[2] += lift[i]
     lifted = lift > 0
+    if rules.hold_place:  # a keyframe clip's pelvis rests where its keyframes seat it
+        _seat(poses, clip, geo, surf, airborne, report)
 
     # pass 3: plant
     ease = max(1, int(round(EASE_S * fps)))
@@ -540,6 +551,42 @@ def clean_contacts(clip: Clip, surface: Surface | None = None,
     out.meta["contacts"] = report.to_dict()
     return out, report
 
+
+
+def _seat(poses: list[Pose], clip: Clip, geo: _Geometry, surface: Surface,
+          airborne: np.ndarray, report: ContactReport) -> None:
+    """Rest the pelvis where the keyframes seat it. In place.
+
+    Two consecutive keyframes seat the body when the lowest of its :data:`SEAT_BODIES` is
+    within :data:`PLANT_CLEARANCE_M` of the surface under it at both and its pelvis moved less
+    than :data:`PLANT_SLIDE_M` between them (never in flight). Over each run of such
+    intervals the root goes straight from one keyframe's place to the next, blended in and
+    out over :data:`EASE_S` (smoothstep): the interpolation's curves slid a seated pelvis
+    2-6 cm over the seat and bobbed it 1-6 cm between keyframes that put it at one place."""
+    n = len(poses)
+    clear = np.array([float(geo.clearance(p, surface)[geo.seat].min()) for p in poses])
+    root = np.stack([p.root_pos for p in poses])
+    keys = [int(k) for k in clip.meta.get("keyframe_frames", []) if 0 <= int(k) < n]
+    seated = np.zeros(n, dtype=bool)
+    for a, b in zip(keys[:-1], keys[1:], strict=True):
+        if (clear[a] < PLANT_CLEARANCE_M and clear[b] < PLANT_CLEARANCE_M
+                and np.linalg.norm(root[b, :2] - root[a, :2]) < PLANT_SLIDE_M
+                and not airborne[a:b + 1].any()):
+            seated[a:b + 1] = True
+    ease = max(1, int(round(EASE_S * clip.fps)))
+    weight = np.zeros(n)
+    for s, e in _runs(seated):
+        inside = [k for k in keys if s <= k <= e]  # s and e are keyframes
+        frames = np.arange(max(0, s - ease), min(n - 1, e + ease) + 1)
+        place = np.stack([np.interp(frames, inside, root[inside, i]) for i in range(3)], axis=1)
+        for f, want in zip(frames, place, strict=True):
+            wf = 0.0 if airborne[f] else _ramp(int(f), s, e, ease, ease)
+            if wf > weight[f]:
+                weight[f] = wf
+                poses[f].root_pos = (1.0 - wf) * root[f] + wf * want
+        at = root[s]
+        report.seated.append(ContactSpan("pelvis", int(s), int(e), (
+            float(at[0]), float(at[1]), float(surface(at[None, :2])[0]))))
 
 
 @dataclass(frozen=True)

@@ -173,3 +173,30 @@ def test_a_lying_body_keeps_its_toes_up_feet_and_its_height():
     np.testing.assert_allclose(km.body_rotations(clean.pose(5))[ankle],
                                km.body_rotations(clip.pose(5))[ankle], atol=1e-3)
     assert report.residual_penetration_m <= CLEAR_TOL_M
+
+
+@pytest.mark.parametrize("task", ["sit", "lie"])
+def test_a_seated_pelvis_does_not_slide_or_bob_on_its_seat(task):
+    """On a generated chair (a bed) the planner's sitting (lying) body is seated: while its
+    pelvis and thighs rest on the seat the pelvis moves only as its seated keyframes say (the
+    interpolation slid it 2-6 cm over the seat and bobbed it 1-6 cm)."""
+    from freemotion.agents.builtin import BuiltinPlanner
+    from freemotion.physics.scene import Scene
+    from freemotion.tasks.hsi import hsi_cases
+
+    case = hsi_cases(task, 3)[2]
+    scene = Scene.from_dict(case.scene)
+    _, _, steps, poses = BuiltinPlanner()._plan(case.instruction, 0, 1.0, case.task)
+    raw = interpolate_keyframes([Pose.standing(), *poses], [s.interval_s for s in steps])
+    clean, report = clean_contacts(raw, scene.height)
+    assert report.seated and report.to_dict()["seated"]
+    keys = np.asarray(raw.meta["keyframe_frames"])
+    for span in report.seated:
+        inside = keys[(keys >= span.start) & (keys <= span.end)]
+        root = clean.root_pos[span.start:span.end + 1]
+        said = clean.root_pos[inside]
+        path = np.linalg.norm(np.diff(root[:, :2], axis=0), axis=1).sum()
+        assert path <= np.linalg.norm(np.diff(said[:, :2], axis=0), axis=1).sum() + 0.005, span
+        assert said[:, 2].min() - 0.002 <= root[:, 2].min(), span
+        assert root[:, 2].max() <= said[:, 2].max() + 0.002, span
+
