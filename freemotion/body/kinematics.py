@@ -86,6 +86,13 @@ class KinematicModel:
             self.set_pose(pose)
         return self.data.xmat[self.layout.body_ids].reshape(-1, 3, 3).copy()
 
+    def center_of_mass(self, pose: Pose | None = None) -> np.ndarray:
+        """(3,) the whole body's centre of mass in the MuJoCo world frame (m)."""
+        if pose is not None:
+            self.set_pose(pose)
+        mujoco.mj_comPos(self.model, self.data)
+        return self.data.subtree_com[self.layout.body_ids[0]].copy()
+
     def site_position(self, name: str) -> np.ndarray:
         """World position of a site (a joint or an end site such as ``left_toes_tip``)."""
         return self.data.site(name).xpos.copy()

@@ -187,6 +187,24 @@ def test_a_flight_keyframe_is_placed_where_a_thrown_body_would_be():
     assert abs(up - 0.1962) < 1e-9
 
 
+@pytest.mark.parametrize("instruction", ["run", "run, happy", "jump"])
+def test_a_flight_keeps_the_horizontal_velocity_of_its_take_off(instruction):
+    """No force acts along the ground in the air: from the take-off keyframe to the landing
+    the centre of mass moves on at the velocity it left with (the run's slowing steps used to
+    halve their speed at take-off)."""
+    _, _, steps, poses = BuiltinPlanner().plan(instruction)
+    com = np.array([KinematicModel().center_of_mass(p)[:2] for p in poses])
+    flights = 0
+    for k in range(2, len(steps) - 1):
+        if steps[k].posture.flight and not steps[k - 1].posture.flight:
+            off = (com[k - 1] - com[k - 2]) / steps[k - 1].interval_s
+            land = next(m for m in range(k, len(steps)) if not steps[m].posture.flight)
+            span = sum(s.interval_s for s in steps[k:land + 1])
+            np.testing.assert_allclose((com[land] - com[k - 1]) / span, off, atol=1e-6)
+            flights += 1
+    assert flights >= (8 if instruction.startswith("run") else 1)
+
+
 def test_a_flight_the_clip_ends_in_is_left_as_built():
     start = Pose.standing()
     pose = PostureBuilder().build(P(None, lift=0.1, flight=True), start, 0.0)

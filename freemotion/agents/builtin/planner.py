@@ -40,7 +40,11 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from freemotion.agents.builtin.catalog import CatalogueError, Step, catalogue_text, plan_steps
-from freemotion.agents.builtin.posture import PostureBuilder, ballistic_flights
+from freemotion.agents.builtin.posture import (
+    PostureBuilder,
+    ballistic_flights,
+    takeoff_velocity,
+)
 from freemotion.agents.builtin.taskplan import parse_hint, plan_task
 from freemotion.agents.coordinates import format_vector, parse_joint_coordinates
 from freemotion.agents.spec import (
@@ -237,9 +241,19 @@ class BuiltinPlanner(ChatModel):
                                                      s.posture.angles.items()}),
                           s.interval_s, s.general) for s in steps]
         first = self._start_pose(start)
-        poses, prev, heading = [], first, start[2]
-        for s in steps:
+        poses: list[Pose] = []
+        prev, heading = first, start[2]
+        carried: np.ndarray | None = None  # a flight's horizontal velocity (m/s, world x, y)
+        for i, s in enumerate(steps):
             pose = self.builder.build(s.posture, prev, heading)
+            after_flight = i > 0 and steps[i - 1].posture.flight
+            if s.posture.anchor is None and (s.posture.flight or after_flight):
+                if carried is None:  # the take-off: the body's velocity as it leaves
+                    carried = takeoff_velocity(self.builder.km, poses[i - 2] if i > 1 else first,
+                                               prev, steps[i - 1].interval_s if i > 0 else 1.0)
+                self.builder.carry(pose, prev, carried, s.interval_s)
+            else:
+                carried = None
             heading += s.posture.yaw
             poses.append(pose)
             prev = pose

@@ -116,6 +116,18 @@ def ballistic_flights(postures: Sequence[Posture], intervals_s: Sequence[float],
         k = end
 
 
+def takeoff_velocity(km: KinematicModel, before: Pose, takeoff: Pose,
+                     interval_s: float) -> np.ndarray:
+    """(2,) horizontal velocity (m/s, MuJoCo world x, y) of the centre of mass from ``before``
+    to the take-off keyframe ``takeoff``, ``interval_s`` later: what a body keeps through its
+    flight. No force acts along the ground in the air, so the planner carries it through a
+    flight's keyframes and into the landing (:meth:`PostureBuilder.carry`; a run's slowing
+    steps used to lose half their speed at take-off, and the tracked body, which cannot, flew
+    on past the reference). The centre of mass, not the pelvis: a crouch's pelvis sits back
+    behind the feet and comes forward over them as the legs extend, the body's mass does not."""
+    return (km.center_of_mass(takeoff)[:2] - km.center_of_mass(before)[:2]) / interval_s
+
+
 def _axis_rot(axis_agent: np.ndarray, deg: float) -> np.ndarray:
     """World rotation (MuJoCo frame) by ``deg`` about an agent-frame axis."""
     return Rotation.from_rotvec(np.radians(deg) * agent_to_mj(axis_agent)).as_matrix()
@@ -181,6 +193,12 @@ class PostureBuilder:
         if posture.place:
             self._place_absolute(pose, posture, rotmat_agent_to_mj(yaw_r.as_matrix()), lateral)
         return pose
+
+    def carry(self, pose: Pose, prev: Pose, velocity: np.ndarray, interval_s: float) -> None:
+        """Move ``pose`` along the ground so that its centre of mass is ``velocity`` (m/s,
+        world x, y) times ``interval_s`` (s) past ``prev``'s: a body in flight. In place."""
+        want = self.km.center_of_mass(prev)[:2] + velocity * interval_s
+        pose.root_pos[:2] += want - self.km.center_of_mass(pose)[:2]
 
     def _place_absolute(self, pose: Pose, posture: Posture, level: np.ndarray,
                         lateral: np.ndarray) -> None:
