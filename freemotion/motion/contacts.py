@@ -434,11 +434,14 @@ def clean_contacts(clip: Clip, surface: Surface | None = None,
                 ease, min(ease_h_long, gap_in // 2))
             ease_out = ease if airborne[e + 1:e + ease_h_long + 1].any() else max(
                 ease, min(ease_h_long, gap_out // 2))
-            # a keyframe that swings the effector away from here is where the keyframe put it
-            away = next((k for k in keys if e < k < e + gap_out + 1 and np.linalg.norm(
-                raw[k, :2] - point[:2]) > PLANT_SLIDE_M), None)
-            if away is not None:
-                ease_out = min(ease_out, away - e - 1)
+            # a keyframe that has the effector away from here is where the keyframe put it:
+            # no blend towards this contact reaches over it, before or after
+            away = [k for k in keys if s - gap_in - 1 < k < s or e < k < e + gap_out + 1
+                    if np.linalg.norm(raw[k, :2] - point[:2]) > PLANT_SLIDE_M]
+            if any(k < s for k in away):
+                ease_in = min(ease_in, s - max(k for k in away if k < s) - 1)
+            if any(k > e for k in away):
+                ease_out = min(ease_out, min(k for k in away if k > e) - e - 1)
             for f in range(max(0, s - ease_in), min(n - 1, e + ease_out) + 1):
                 wh = 0.0 if airborne[f] and not (s <= f <= e) else _ramp(f, s, e, ease_in,
                                                                          ease_out)

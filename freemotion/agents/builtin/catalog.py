@@ -137,7 +137,14 @@ ARMS_REST: dict[str, float] = {}
 #: 2026-12-24-run-jitter.md, 2026-12-24-run-from-standing.md): a walk of about 1.35 m/s at 120
 #: steps/min (1.25 m/s with its shorter first and last steps) and a run that reaches about
 #: 2.6 m/s at 150 steps/min from standing over three steps and brakes over three.
-WALK_STEP_S = 0.25  # per keyframe, two keyframes a step
+WALK_STEP_S = 0.25  # per keyframe on average, two keyframes a step
+#: Where in a step (heel strike to the other heel strike) the passing keyframe falls: people
+#: pass the feet at the swing leg's mid-swing, 30 % into the gait cycle (the other foot's
+#: toe-off at 10 %, its heel strike at 50 %), so 60 % into the step. The pelvis then goes
+#: slower from the heel strike to the passing and faster from the passing to the next heel
+#: strike, as a walker's centre of mass does; halves of 50 % kept its speed flat within every
+#: step (the pelvis's jerk a third of the CMU walk's).
+WALK_PASSING_SHARE = 0.6
 WALK_STEPS = 5  # full steps between the first (shorter) one and the terminal step
 #: The first steps from standing are shorter (gait initiation, as a fraction of a full step):
 #: the body cannot reach full speed in one step. A full first stride asked the tracker for more
@@ -223,9 +230,9 @@ def _walk(step: float = 30.0, back: float = 23.0, arm: float = 39.0) -> tuple[St
     for i, reach in enumerate(reaches):
         front = "right" if i % 2 == 0 else "left"
         rear = "left" if front == "right" else "right"
-        steps.append(contact(front, WALK_STEP_S, reach))
+        steps.append(contact(front, 2 * WALK_STEP_S * (1.0 - WALK_PASSING_SHARE), reach))
         if i < len(reaches) - 1:
-            steps.append(passing(rear, WALK_STEP_S))
+            steps.append(passing(rear, 2 * WALK_STEP_S * WALK_PASSING_SHARE))
         else:  # braking: the rear foot lifts only to close, over a longer interval
             steps.append(passing(rear, 1.2 * WALK_STEP_S, 0.6, stance_hip=8.0,
                                  general=f"The body slows down over the {front} foot while "
