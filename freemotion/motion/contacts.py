@@ -389,86 +389,15 @@ def clean_contacts(clip: Clip, surface: Surface | None = None,
         _seat(poses, clip, geo, surf, airborne, report)
 
     # pass 3: plant
-    ease = max(1, int(round(EASE_S * fps)))
-    ease_h_long = max(ease, int(round(HORIZONTAL_EASE_S * fps)))
     rest = _rest_sole_offsets(km, geo, effectors)
     pivots = _sole_pivots(km, effectors)
-    plans: dict[str, tuple[np.ndarray, ...]] = {}
     holds = {eff.joint: _held_frames(clip, clear0[:, geo.of_effector[eff.joint]].min(axis=1),
                                      planted[eff.joint], airborne, eff) for eff in effectors}
     keys = sorted(int(k) for k in clip.meta.get("keyframe_frames", []) if 0 <= int(k) < n)
-    swings: dict[str, _Swings] = {}
-    for eff in effectors:
-        mask = planted[eff.joint]
-        ji = SKELETON.index[eff.joint]
-        # a foot that keeps its own path keeps its own heading too
-        own = None if rules.hold_place or not eff.flat else _world_rotations(poses, eff.joint)
-        w = np.zeros(n)
-        w_rot = np.zeros(n)
-        goal = np.zeros((n, 3))
-        rot_goal = np.tile(np.eye(3), (n, 1, 1))
-        w_h = np.zeros(n)
-        goal_h = np.zeros((n, 3))
-        easing_in = np.zeros(n, dtype=bool)  # w_h is a blend towards the next contact
-        keyset = set(keys)
-        runs = _runs(mask)
-        raw = np.stack([km.joint_positions(p)[ji] for p in poses])  # (T, 3) as interpolated
-        for r, (s, e) in enumerate(runs):
-            frames = range(s, e + 1)
-            at = next((f for f in frames if f in keyset), None)
-            if at is None:
-                at = min(frames, key=lambda f: float(clear0[f, geo.of_effector[eff.joint]].min()))
-            pos = km.joint_positions(poses[at])[ji]
-            rot = _flat_rotation(km.body_rotations()[ji]) if eff.flat else None
-            point = pos.copy()
-            if eff.flat:
-                point[2] = float(surf(point[None, :2])[0]) + rest[eff.joint]
-            report.spans.append(ContactSpan(eff.joint, int(s), int(e),
-                                            (float(point[0]), float(point[1]), float(point[2]))))
-            # A side next to a flight phase eases as fast as the height (no long ramp cut
-            # off by the flight); between two contacts of one effector each side takes at
-            # most half the gap (overlapping ramps toward two places would jump between them).
-            gap_in = s - runs[r - 1][1] - 1 if r > 0 else n
-            gap_out = runs[r + 1][0] - e - 1 if r + 1 < len(runs) else n
-            ease_in = ease if airborne[max(0, s - ease_h_long):s].any() else max(
-                ease, min(ease_h_long, gap_in // 2))
-            ease_out = ease if airborne[e + 1:e + ease_h_long + 1].any() else max(
-                ease, min(ease_h_long, gap_out // 2))
-            # a keyframe that has the effector away from here is where the keyframe put it:
-            # no blend towards this contact reaches over it, before or after
-            away = [k for k in keys if s - gap_in - 1 < k < s or e < k < e + gap_out + 1
-                    if np.linalg.norm(raw[k, :2] - point[:2]) > PLANT_SLIDE_M]
-            if any(k < s for k in away):
-                ease_in = min(ease_in, s - max(k for k in away if k < s) - 1)
-            if any(k > e for k in away):
-                ease_out = min(ease_out, min(k for k in away if k > e) - e - 1)
-            for f in range(max(0, s - ease_in), min(n - 1, e + ease_out) + 1):
-                wh = 0.0 if airborne[f] and not (s <= f <= e) else _ramp(f, s, e, ease_in,
-                                                                         ease_out)
-                if wh > w_h[f] and rules.hold_place:
-                    w_h[f], goal_h[f] = wh, point
-                    easing_in[f] = f < s
-            lo, hi = max(0, s - ease), min(n - 1, e + ease)
-            for f in range(lo, hi + 1):
-                wf = 0.0 if airborne[f] and not (s <= f <= e) else _ramp(f, s, e, ease, ease)
-                # The sole turns flat only once planted (heel strike, then foot flat) and
-                # turns back before the contact ends (heel rise): no foot slap in the air.
-                # A contact that holds from the clip's first frame or to its last has no
-                # strike or rise there: the sole stays flat.
-                into = f - s + 1 if s > 0 else ease + 1
-                out_of = e - f + 1 if e < n - 1 else ease + 1
-                wr = float(_smoothstep(np.array(min(into, out_of) / (ease + 1)))) \
-                    if s <= f <= e else 0.0
-                if wf > w[f]:
-                    w[f], w_rot[f] = wf, wr
-                    goal[f] = point
-                    if rot is not None:  # one heading, or the foot's own when it may pivot
-                        rot_goal[f] = rot if own is None else _flat_rotation(own[f])
-        if rules.hold_place:
-            swings[eff.joint] = sw = _swing_paths(
-                runs, report.spans[-len(runs):] if runs else [], holds[eff.joint], keys, raw, fps)
-            w_h[easing_in & sw.between] = 0.0  # the path leads it to its spot: no blend there
-        plans[eff.joint] = (w, w_rot, goal, rot_goal, w_h, goal_h)
+    plans = {eff.joint: _plan(eff, poses, planted[eff.joint],
+                              clear0[:, geo.of_effector[eff.joint]].min(axis=1), airborne, keys,
+                              surf, rest[eff.joint], holds[eff.joint], rules, fps, report)
+             for eff in effectors}
 
     def plant(base: list[Pose]) -> tuple[list[Pose], np.ndarray]:
         """The poses with every plan reached by IK, and per frame how far (m) the planted
@@ -476,10 +405,12 @@ def clean_contacts(clip: Clip, surface: Surface | None = None,
         out = [q.copy() for q in base]
         short = np.zeros(n)
         for eff in effectors:
-            w, w_rot, goal, rot_goal, w_h, goal_h = plans[eff.joint]
+            plan = plans[eff.joint]
+            w, w_rot, goal, rot_goal, w_h, goal_h = (plan.w, plan.w_rot, plan.goal,
+                                                     plan.rot_goal, plan.w_h, plan.goal_h)
             ji = SKELETON.index[eff.joint]
             held_at = holds[eff.joint]
-            sw = swings.get(eff.joint) or _Swings.none(n)
+            sw = plan.swings
             swing = ~np.isnan(sw.path[:, 0])
             for f in np.flatnonzero((w > 0) | (held_at >= 0) | (w_h > 0) | swing):
                 have = km.joint_positions(out[f])[ji]
@@ -520,7 +451,7 @@ def clean_contacts(clip: Clip, surface: Surface | None = None,
         planted_poses, short = plant(poses)
         report.lowered_frames = int((drop > 0).sum())
     poses = planted_poses
-    weights = {k: v[0] for k, v in plans.items()}
+    weights = {k: v.w for k, v in plans.items()}
 
     # pass 4: effectors outside their contacts clear the surface by IK, then a last root lift
     for eff in effectors:
@@ -554,6 +485,104 @@ def clean_contacts(clip: Clip, surface: Surface | None = None,
     out.meta["contacts"] = report.to_dict()
     return out, report
 
+
+
+@dataclass(frozen=True)
+class _Plan:
+    """What pass 3 asks of one effector, per frame: the weight (T,) of its planted target
+    ``goal`` (T, 3) (world, m) and of the flat sole's rotation ``rot_goal`` (T, 3, 3), the
+    weight (T,) of the horizontal target ``goal_h`` (T, 3), and its swings."""
+
+    w: np.ndarray
+    w_rot: np.ndarray
+    goal: np.ndarray
+    rot_goal: np.ndarray
+    w_h: np.ndarray
+    goal_h: np.ndarray
+    swings: _Swings
+
+
+def _plan(eff: Effector, poses: list[Pose], planted: np.ndarray, clearance: np.ndarray,
+          airborne: np.ndarray, keys: Sequence[int], surface: Surface, rest: float,
+          held: np.ndarray, rules: ContactRules, fps: float, report: ContactReport) -> _Plan:
+    """Pass 3's targets for ``eff`` (module docstring): its contacts (``planted``, (T,);
+    ``clearance`` (T,), its lowest geometry above the surface, m) become spans appended to
+    ``report``, each held where a keyframe puts it (``rest``: the flat sole's ankle height
+    over the surface, m), eased in and out, and the swings between them."""
+    km = shared_kinematics()
+    n = len(poses)
+    ease = max(1, int(round(EASE_S * fps)))
+    ease_h_long = max(ease, int(round(HORIZONTAL_EASE_S * fps)))
+    ji = SKELETON.index[eff.joint]
+    # a foot that keeps its own path keeps its own heading too
+    own = None if rules.hold_place or not eff.flat else _world_rotations(poses, eff.joint)
+    w = np.zeros(n)
+    w_rot = np.zeros(n)
+    goal = np.zeros((n, 3))
+    rot_goal = np.tile(np.eye(3), (n, 1, 1))
+    w_h = np.zeros(n)
+    goal_h = np.zeros((n, 3))
+    easing_in = np.zeros(n, dtype=bool)  # w_h is a blend towards the next contact
+    keyset = set(keys)
+    runs = _runs(planted)
+    raw = np.stack([km.joint_positions(p)[ji] for p in poses])  # (T, 3) as interpolated
+    for r, (s, e) in enumerate(runs):
+        frames = range(s, e + 1)
+        at = next((f for f in frames if f in keyset), None)
+        if at is None:
+            at = min(frames, key=lambda f: float(clearance[f]))
+        pos = km.joint_positions(poses[at])[ji]
+        rot = _flat_rotation(km.body_rotations()[ji]) if eff.flat else None
+        point = pos.copy()
+        if eff.flat:
+            point[2] = float(surface(point[None, :2])[0]) + rest
+        report.spans.append(ContactSpan(eff.joint, int(s), int(e),
+                                        (float(point[0]), float(point[1]), float(point[2]))))
+        # A side next to a flight phase eases as fast as the height (no long ramp cut
+        # off by the flight); between two contacts of one effector each side takes at
+        # most half the gap (overlapping ramps toward two places would jump between them).
+        gap_in = s - runs[r - 1][1] - 1 if r > 0 else n
+        gap_out = runs[r + 1][0] - e - 1 if r + 1 < len(runs) else n
+        ease_in = ease if airborne[max(0, s - ease_h_long):s].any() else max(
+            ease, min(ease_h_long, gap_in // 2))
+        ease_out = ease if airborne[e + 1:e + ease_h_long + 1].any() else max(
+            ease, min(ease_h_long, gap_out // 2))
+        # a keyframe that has the effector away from here is where the keyframe put it:
+        # no blend towards this contact reaches over it, before or after
+        away = [k for k in keys if s - gap_in - 1 < k < s or e < k < e + gap_out + 1
+                if np.linalg.norm(raw[k, :2] - point[:2]) > PLANT_SLIDE_M]
+        if any(k < s for k in away):
+            ease_in = min(ease_in, s - max(k for k in away if k < s) - 1)
+        if any(k > e for k in away):
+            ease_out = min(ease_out, min(k for k in away if k > e) - e - 1)
+        for f in range(max(0, s - ease_in), min(n - 1, e + ease_out) + 1):
+            wh = 0.0 if airborne[f] and not (s <= f <= e) else _ramp(f, s, e, ease_in,
+                                                                     ease_out)
+            if wh > w_h[f] and rules.hold_place:
+                w_h[f], goal_h[f] = wh, point
+                easing_in[f] = f < s
+        lo, hi = max(0, s - ease), min(n - 1, e + ease)
+        for f in range(lo, hi + 1):
+            wf = 0.0 if airborne[f] and not (s <= f <= e) else _ramp(f, s, e, ease, ease)
+            # The sole turns flat only once planted (heel strike, then foot flat) and
+            # turns back before the contact ends (heel rise): no foot slap in the air.
+            # A contact that holds from the clip's first frame or to its last has no
+            # strike or rise there: the sole stays flat.
+            into = f - s + 1 if s > 0 else ease + 1
+            out_of = e - f + 1 if e < n - 1 else ease + 1
+            wr = float(_smoothstep(np.array(min(into, out_of) / (ease + 1)))) \
+                if s <= f <= e else 0.0
+            if wf > w[f]:
+                w[f], w_rot[f] = wf, wr
+                goal[f] = point
+                if rot is not None:  # one heading, or the foot's own when it may pivot
+                    rot_goal[f] = rot if own is None else _flat_rotation(own[f])
+    swings = _Swings.none(n)
+    if rules.hold_place:
+        swings = _swing_paths(runs, report.spans[-len(runs):] if runs else [], held, keys, raw,
+                              fps)
+        w_h[easing_in & swings.between] = 0.0  # the path leads it to its spot: no blend there
+    return _Plan(w, w_rot, goal, rot_goal, w_h, goal_h, swings)
 
 
 def _seat(poses: list[Pose], clip: Clip, geo: _Geometry, surface: Surface,
