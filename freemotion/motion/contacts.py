@@ -241,6 +241,12 @@ def airborne_keyframes(poses: Sequence[Pose], surface: Surface | None = None,
     return np.array([float(geo.clearance(p, surf).min()) > clearance_m for p in poses])
 
 
+def _keyframe_frames(clip: Clip) -> list[int]:
+    """The clip's keyframe frames (``meta["keyframe_frames"]``) that lie in it, in order."""
+    n = clip.num_frames
+    return sorted(int(k) for k in clip.meta.get("keyframe_frames", []) if 0 <= int(k) < n)
+
+
 def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
     """Inclusive (start, end) of each run of True."""
     edges = np.diff(np.concatenate([[0], mask.astype(int), [0]]))
@@ -333,7 +339,7 @@ def detect_contacts(clip: Clip, surface: Surface | None = None,
     clear = np.stack([geo.clearance(clip.pose(i), surf) for i in range(n)])  # (T, G)
     airborne = clear.min(axis=1) > rules.airborne_clearance_m
     joints = clip.joint_positions()
-    keys = [int(k) for k in clip.meta.get("keyframe_frames", []) if 0 <= int(k) < n]
+    keys = _keyframe_frames(clip)
     out: dict[str, np.ndarray] = {}
     for eff in effectors:
         c = clear[:, geo.of_effector[eff.joint]].min(axis=1)
@@ -385,16 +391,18 @@ def clean_contacts(clip: Clip, surface: Surface | None = None,
     for i in np.flatnonzero(lift > 0):
         poses[i].root_pos[2] += lift[i]
     lifted = lift > 0
+    keys = _keyframe_frames(clip)
     if rules.hold_place:  # a keyframe clip's pelvis rests where its keyframes seat it
-        _seat(poses, clip, geo, surf, airborne, report)
+        _seat(poses, keys, clip.fps, geo, surf, airborne, report)
 
     # pass 3: plant
     rest = _rest_sole_offsets(km, geo, effectors)
     pivots = _sole_pivots(km, effectors)
     holds = {eff.joint: _held_frames(clip, clear0[:, geo.of_effector[eff.joint]].min(axis=1),
                                      planted[eff.joint], airborne, eff) for eff in effectors}
-    keys = sorted(int(k) for k in clip.meta.get("keyframe_frames", []) if 0 <= int(k) < n)
-    plans = {eff.joint: _plan(eff, poses, planted[eff.joint],
+    joints = np.stack([km.joint_positions(p) for p in poses])  # (T, 24, 3) before planting
+    plans = {eff.joint: _plan(eff, poses, joints[:, SKELETON.index[eff.joint]],
+                              planted[eff.joint],
                               clear0[:, geo.of_effector[eff.joint]].min(axis=1), airborne, keys,
                               surf, rest[eff.joint], holds[eff.joint], rules, fps, report)
              for eff in effectors}
@@ -430,11 +438,12 @@ def clean_contacts(clip: Clip, surface: Surface | None = None,
                     pivot = heel if up >= 0.0 else toe
                     want = goal[f] + rot_goal[f] @ pivot - rot_t @ pivot
                 target = w[f] * want + (1.0 - w[f]) * have
-                target[:2] = w_h[f] * want[:2] + (1.0 - w_h[f]) * have[:2]
                 if swing[f]:  # on the swing's path (the sole's pivot as it comes down),
                     target[:2] = sw.path[f] + w[f] * (want[:2] - goal[f][:2])  # from above
                     left = float(np.linalg.norm(target[:2] - sw.spot[f, :2])) / sw.reach[f]
                     target[2] = max(target[2], sw.spot[f, 2] + sw.rise[f] * descent(left))
+                else:
+                    target[:2] = w_h[f] * want[:2] + (1.0 - w_h[f]) * have[:2]
                 if held_at[f] >= 0:
                     target[:2] = km.joint_positions(out[held_at[f]])[ji][:2]
                 out[f] = solver.reach(out[f], eff, target, rot_t)
@@ -502,13 +511,15 @@ class _Plan:
     swings: _Swings
 
 
-def _plan(eff: Effector, poses: list[Pose], planted: np.ndarray, clearance: np.ndarray,
-          airborne: np.ndarray, keys: Sequence[int], surface: Surface, rest: float,
-          held: np.ndarray, rules: ContactRules, fps: float, report: ContactReport) -> _Plan:
+def _plan(eff: Effector, poses: list[Pose], raw: np.ndarray, planted: np.ndarray,
+          clearance: np.ndarray, airborne: np.ndarray, keys: Sequence[int], surface: Surface,
+          rest: float, held: np.ndarray, rules: ContactRules, fps: float,
+          report: ContactReport) -> _Plan:
     """Pass 3's targets for ``eff`` (module docstring): its contacts (``planted``, (T,);
-    ``clearance`` (T,), its lowest geometry above the surface, m) become spans appended to
-    ``report``, each held where a keyframe puts it (``rest``: the flat sole's ankle height
-    over the surface, m), eased in and out, and the swings between them."""
+    ``clearance`` (T,), its lowest geometry above the surface, m; ``raw`` (T, 3), its joint's
+    world position in ``poses``) become spans appended to ``report``, each held where a
+    keyframe puts it (``rest``: the flat sole's ankle height over the surface, m), eased in
+    and out, and the swings between them."""
     km = shared_kinematics()
     n = len(poses)
     ease = max(1, int(round(EASE_S * fps)))
@@ -525,15 +536,13 @@ def _plan(eff: Effector, poses: list[Pose], planted: np.ndarray, clearance: np.n
     easing_in = np.zeros(n, dtype=bool)  # w_h is a blend towards the next contact
     keyset = set(keys)
     runs = _runs(planted)
-    raw = np.stack([km.joint_positions(p)[ji] for p in poses])  # (T, 3) as interpolated
     for r, (s, e) in enumerate(runs):
         frames = range(s, e + 1)
         at = next((f for f in frames if f in keyset), None)
         if at is None:
             at = min(frames, key=lambda f: float(clearance[f]))
-        pos = km.joint_positions(poses[at])[ji]
-        rot = _flat_rotation(km.body_rotations()[ji]) if eff.flat else None
-        point = pos.copy()
+        rot = _flat_rotation(km.body_rotations(poses[at])[ji]) if eff.flat else None
+        point = raw[at].copy()
         if eff.flat:
             point[2] = float(surface(point[None, :2])[0]) + rest
         report.spans.append(ContactSpan(eff.joint, int(s), int(e),
@@ -585,9 +594,9 @@ def _plan(eff: Effector, poses: list[Pose], planted: np.ndarray, clearance: np.n
     return _Plan(w, w_rot, goal, rot_goal, w_h, goal_h, swings)
 
 
-def _seat(poses: list[Pose], clip: Clip, geo: _Geometry, surface: Surface,
-          airborne: np.ndarray, report: ContactReport) -> None:
-    """Rest the pelvis where the keyframes seat it. In place.
+def _seat(poses: list[Pose], keys: Sequence[int], fps: float, geo: _Geometry,
+          surface: Surface, airborne: np.ndarray, report: ContactReport) -> None:
+    """Rest the pelvis where the keyframes (frames ``keys``) seat it. In place.
 
     Two consecutive keyframes seat the body when the lowest of its :data:`SEAT_BODIES` is
     within :data:`PLANT_CLEARANCE_M` of the surface under it at both and its pelvis moved less
@@ -598,14 +607,13 @@ def _seat(poses: list[Pose], clip: Clip, geo: _Geometry, surface: Surface,
     n = len(poses)
     clear = np.array([float(geo.clearance(p, surface)[geo.seat].min()) for p in poses])
     root = np.stack([p.root_pos for p in poses])
-    keys = [int(k) for k in clip.meta.get("keyframe_frames", []) if 0 <= int(k) < n]
     seated = np.zeros(n, dtype=bool)
     for a, b in zip(keys[:-1], keys[1:], strict=True):
         if (clear[a] < PLANT_CLEARANCE_M and clear[b] < PLANT_CLEARANCE_M
                 and np.linalg.norm(root[b, :2] - root[a, :2]) < PLANT_SLIDE_M
                 and not airborne[a:b + 1].any()):
             seated[a:b + 1] = True
-    ease = max(1, int(round(EASE_S * clip.fps)))
+    ease = max(1, int(round(EASE_S * fps)))
     weight = np.zeros(n)
     for s, e in _runs(seated):
         inside = [k for k in keys if s <= k <= e]  # s and e are keyframes
@@ -688,7 +696,7 @@ def _held_frames(clip: Clip, clearance: np.ndarray, planted: np.ndarray, airborn
     interpolation, so no contact is invented; intervals with flight frames are left alone."""
     n = clip.num_frames
     out = np.full(n, -1)
-    keys = [int(k) for k in clip.meta.get("keyframe_frames", []) if 0 <= int(k) < n]
+    keys = _keyframe_frames(clip)
     xy = clip.joint_positions()[:, SKELETON.index[eff.joint], :2]
     low = clearance < PLANT_CLEARANCE_M
     for a, b in zip(keys[:-1], keys[1:], strict=True):
