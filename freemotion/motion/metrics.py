@@ -114,8 +114,11 @@ class GaitMetrics:
     fastest gait cycle's mean horizontal pelvis speed, a cycle being two steps, from a foot
     strike to the next but one, m/s; None with fewer than three strikes: a clip that starts
     and stops at rest gets up to its gait's speed over its first steps, and this is that
-    speed); pelvis bob (median over steps of the pelvis height range within a step, m; None
-    without steps); arm swing (fore-aft range, 5th to 95th percentile, of each wrist relative
+    speed); pelvis surge (the coefficient of variation of the horizontal pelvis speed within
+    a gait cycle, frame by frame, median over the cycles; None with fewer than three strikes:
+    a walker's pelvis speeds up and slows down by about a tenth within each cycle, CMU
+    walks and runs 0.09-0.10); pelvis bob (median over steps of the pelvis height range
+    within a step, m; None without steps); arm swing (fore-aft range, 5th to 95th percentile, of each wrist relative
     to the pelvis along the heading, mean of both arms, m); the correlation of the arms'
     fore-aft difference with the feet's (negative: the arms swing opposite to the legs; None
     when either does not move); the mean forward lean of the torso (pelvis to neck against
@@ -125,6 +128,7 @@ class GaitMetrics:
     speed_m_s: float
     cadence_steps_min: float | None
     cruise_speed_m_s: float | None
+    pelvis_surge: float | None
     pelvis_bob_m: float | None
     arm_swing_m: float
     arm_leg_correlation: float | None
@@ -165,6 +169,18 @@ def _corr(a: np.ndarray, b: np.ndarray) -> float | None:
     return float(np.corrcoef(a, b)[0, 1])
 
 
+def _surge(step: np.ndarray, a: int, b: int) -> float:
+    """Coefficient of variation of the per-frame distances ``step[a:b]`` (a gait cycle) about
+    their running mean over a centred window one cycle long (shrunk symmetrically at the
+    clip's ends): a cycle that speeds up or slows down steadily has no surge."""
+    half = (b - a) // 2
+    cum = np.concatenate([[0.0], np.cumsum(step)])
+    t = np.arange(a, b)
+    h = np.minimum(half, np.minimum(t, len(step) - 1 - t))
+    mean = (cum[t + h + 1] - cum[t - h]) / (2 * h + 1)
+    return float(np.std(step[a:b] - mean) / max(float(np.mean(step[a:b])), 1e-9))
+
+
 def gait(clip: Clip) -> GaitMetrics:
     """:class:`GaitMetrics` of a clip (computed at :data:`METRIC_FPS`, MuJoCo frame)."""
     from freemotion.body.skeleton import SKELETON
@@ -176,15 +192,16 @@ def gait(clip: Clip) -> GaitMetrics:
     n = c.num_frames
     strikes = foot_strikes(c)
     step = np.linalg.norm(np.diff(c.root_pos[:, :2], axis=0), axis=1)  # per frame (m)
-    cadence = bob = cruise = None
+    cadence = bob = cruise = surge = None
     lo, hi = 0, n
     if len(strikes) >= 3:
+        cycles = list(zip(strikes[:-2], strikes[2:], strict=True))
         cadence = 60.0 * (len(strikes) - 1) / ((strikes[-1] - strikes[0]) / c.fps)
         bob = float(np.median([np.ptp(c.root_pos[a:b + 1, 2])
                                for a, b in zip(strikes[:-1], strikes[1:], strict=True)]))
         lo, hi = strikes[0], strikes[-1] + 1
-        cruise = float(max(step[a:b].sum() / (b - a)
-                           for a, b in zip(strikes[:-2], strikes[2:], strict=True)) * c.fps)
+        cruise = float(max(step[a:b].sum() / (b - a) for a, b in cycles) * c.fps)
+        surge = float(np.median([_surge(step, a, b) for a, b in cycles]))
     speed = float(step[lo:hi - 1].mean() * c.fps) if hi - lo > 1 else 0.0
     lateral = j[:, ix["left_hip"]] - j[:, ix["right_hip"]]
     lateral[:, 2] = 0.0
@@ -202,5 +219,5 @@ def gait(clip: Clip) -> GaitMetrics:
     up = rest["neck"] - rest["pelvis"]  # the standing trunk leans a little: that is upright
     lean = np.degrees(np.arctan2(np.einsum("ti,ti->t", trunk, forward), trunk[:, 2])
                       - np.arctan2(up[0], up[2]))
-    return GaitMetrics(speed, cadence, cruise, bob, swing, corr, float(lean[lo:hi].mean()),
+    return GaitMetrics(speed, cadence, cruise, surge, bob, swing, corr, float(lean[lo:hi].mean()),
                        len(strikes))

@@ -108,13 +108,16 @@ def test_walking_moves_forward_with_alternating_feet(tmp_path):
     lo = np.array([km.lowest_point(k.pose) for k in run.keyframes])
     assert pos[-1, 0, 2] - pos[0, 0, 2] > 3.0  # the pelvis travels forward (+Z)
     advance = np.diff(pos[:, 0, 2])
+    speed = advance / np.array([k.interval_s for k in run.keyframes[1:]])  # m/s per interval
     # gait initiation: the pelvis leans ahead, then shorter first steps gather speed
-    assert 0.08 < advance[0] and advance[1] < advance[2] < advance[3]
-    # full steps: the pelvis covers about as much before each passing as after it (an even
-    # speed), and the steps of gait termination brake down to the close without a step back
-    full = advance[5:9]
-    assert full.min() > 0.3 and np.ptp(full) < 0.04
-    assert advance[11] < advance[9] < full.min() and advance[12] < 0.2 and advance[13] > -0.005
+    assert 0.08 < advance[0] and speed[1] < speed[3] < speed[5]
+    # full steps: the pelvis goes at an even speed from heel strike to passing and from
+    # passing to heel strike (the passing is 0.6 into the step; upright over the stance foot
+    # it went 1.1 then 1.8 m/s), and the steps of gait termination brake down to the close
+    # without a step back
+    full = speed[5:9]
+    assert full.min() > 1.2 and np.ptp(full) < 0.1 * full.mean()
+    assert speed[11] < speed[9] < full.min() and advance[12] < 0.2 and advance[13] > -0.005
     assert np.all(np.abs(lo) < 0.03)  # something always touches the ground
     la, ra = SKELETON.index["left_ankle"], SKELETON.index["right_ankle"]
     contacts = [2, 4, 6, 8, 10, 12]

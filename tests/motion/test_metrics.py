@@ -45,6 +45,15 @@ def test_the_cruising_speed_is_the_fastest_gait_cycle_after_a_slow_start():
     assert steady.cruise_speed_m_s == pytest.approx(1.2) == steady.speed_m_s
 
 
+def test_the_pelvis_surge_is_the_speed_variation_within_a_gait_cycle():
+    # the pelvis speeds up and slows down by 20 % once a cycle (two steps, 1 s): the standard
+    # deviation of a sine is its amplitude over sqrt(2); a steady speed-up has no surge
+    surging = gait(_stepping(lambda t: 1.2 * (1 + 0.2 * np.sin(2 * np.pi * t))))
+    assert surging.pelvis_surge == pytest.approx(0.2 / np.sqrt(2), rel=0.05)
+    assert gait(_stepping(lambda t: 0.6 + 0.3 * t)).pelvis_surge == pytest.approx(0.0, abs=1e-6)
+    assert gait(_standing()).pelvis_surge is None  # no steps
+
+
 def test_standing_still_is_all_zeros():
     m = plausibility(_standing())
     assert m["frames"] == 30 and m["fps"] == 20

@@ -13,7 +13,7 @@ from freemotion.body.pose import Pose
 from freemotion.errors import InputError
 from freemotion.motion.contacts import AIRBORNE_CLEARANCE_M
 from freemotion.motion.interpolate import interpolate_keyframes
-from freemotion.motion.metrics import lowest_points
+from freemotion.motion.metrics import foot_strikes, lowest_points
 from freemotion.pipeline.motion_bench import (
     bench_catalogue,
     catalogue_instructions,
@@ -32,6 +32,9 @@ def test_the_neutral_walk_moves_like_the_cmu_walks(rows):
     assert 1.2 <= after["speed_m_s"] <= 1.5
     assert 95 <= after["cadence_steps_min"] <= 135  # people walk at about 100–130 steps/min
     assert 0.02 <= after["pelvis_bob_m"] <= 0.07
+    # its pelvis slows and speeds up within a cycle about as the CMU walk's (0.09), not twice
+    # as much (0.18 with the passing's stance thigh upright), nor at a dead-even speed
+    assert 0.04 <= after["pelvis_surge"] <= 0.12
     # the wrists' fore-aft swing of the CMU walks here: 0.50-0.57 m
     assert 0.50 <= after["arm_swing_m"] <= 0.57 and after["arm_leg_correlation"] < -0.8
     assert abs(after["torso_lean_deg"]) < 10
@@ -42,8 +45,12 @@ def test_the_neutral_walk_moves_like_the_cmu_walks(rows):
 
 def test_the_neutral_run_is_a_run(rows):
     after = rows["run"]["after"]
-    # it starts and stops at rest: its running speed is that of its full steps
-    assert 150 <= after["cadence_steps_min"] <= 200
+    # it starts and stops at rest: its running speed and cadence are those of its full steps
+    # (the mean cadence from the first to the last strike counts the longer braking stance)
+    clip = fill("run", "smooth", True)
+    steps_s = np.diff(foot_strikes(clip)) / clip.fps
+    assert 150 <= 60.0 / float(np.median(steps_s)) <= 200
+    assert 140 <= after["cadence_steps_min"] <= 200
     assert after["speed_m_s"] < after["cruise_speed_m_s"]
     assert after["penetration_mm"] <= 2.0 and after["arm_leg_correlation"] < -0.8
     assert rows["jump"]["after"]["float_mm"] > 10  # the flight is kept
@@ -77,6 +84,16 @@ def test_the_run_flies_as_a_thrown_body_from_push_off_to_landing():
         z = clip.root_pos[frames[k]:frames[k + 2] + 1]
         accel = np.diff(z, n=2, axis=0) * clip.fps ** 2
         np.testing.assert_allclose(accel, [[0.0, 0.0, -GRAVITY]] * len(accel), atol=1e-6)
+
+
+def test_the_run_brakes_over_its_last_stance_as_a_runner_can():
+    # a runner brakes on a foot planted ahead of the body, at a few m/s²; the run's last
+    # landing put the foot 7.5 cm ahead at 1.6 m/s and braked at 7.2 m/s² over 0.15 s (more
+    # than 10 within 0.1 s), where the tracked run lost its bounds
+    clip = fill("run", "smooth", True)
+    speed = np.linalg.norm(np.diff(clip.root_pos[:, :2], axis=0), axis=1) * clip.fps
+    k = int(round(0.15 * clip.fps))
+    assert ((speed[k:] - speed[:-k]) / (k / clip.fps)).min() >= -5.0
 
 
 def test_the_run_keeps_its_flight_phases():

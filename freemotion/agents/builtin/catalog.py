@@ -145,6 +145,12 @@ WALK_STEP_S = 0.25  # per keyframe on average, two keyframes a step
 #: strike, as a walker's centre of mass does; halves of 50 % kept its speed flat within every
 #: step (the pelvis's jerk a third of the CMU walk's).
 WALK_PASSING_SHARE = 0.6
+#: The stance thigh at the passing (deg, negative: back), so the pelvis is a little ahead of
+#: the supporting foot and covers about as much of the step before the passing (0.6 of the
+#: time) as its even speed gives. Upright, it went 1.0 m/s there and 1.9 m/s into the heel
+#: strike (pelvis surge 0.18 against the CMU walk's 0.09); the tracked walk lost no seed of 8
+#: with 4° (bench/results/2026-12-25-pelvis-surge.md).
+WALK_PASSING_HIP_DEG = -4.0
 WALK_STEPS = 5  # full steps between the first (shorter) one and the terminal step
 #: The first steps from standing are shorter (gait initiation, as a fraction of a full step):
 #: the body cannot reach full speed in one step. A full first stride asked the tracker for more
@@ -180,6 +186,13 @@ RUN_STOP_PACE = (0.75, 0.5)
 #: The braking step's time (s) from the last mid-stance to the heel strike ahead: at 0.15 s
 #: the pelvis went from 0.15 to 1.5 m/s and back in the last 0.4 s (jitter 600-800 there).
 RUN_BRAKE_S = 0.25
+#: The last landing before the braking step puts the foot ahead as a step at this pace does
+#: (its hip flexion 28° times it), and the body then takes ``RUN_BRAKE_MID_S`` (s) to pass
+#: over it: a runner brakes on a foot planted ahead. At the slowing step's own short reach
+#: the pelvis was over the foot 7.5 cm after landing at 1.6 m/s, 11 m/s² of braking in 0.1 s,
+#: and the tracked run lost a bound there on 2 seeds of 8 (bench/results/2026-12-25-*.md).
+RUN_BRAKE_REACH = 0.7
+RUN_BRAKE_MID_S = 0.2
 #: The body leans forward this far (deg) per unit change of pace over the next step (back
 #: when it slows down), at most ``RUN_LEAN_MAX_DEG``: a foot pushes the body forward only from
 #: behind its centre of mass, and brakes it only from ahead of it.
@@ -205,15 +218,16 @@ def _walk(step: float = 30.0, back: float = 23.0, arm: float = 39.0) -> tuple[St
                     f"The {front} heel touches the ground one step ahead while the other foot "
                     f"pushes off behind; the arms swing opposite to the legs")
 
-    def passing(swing: str, dt: float, reach: float = 1.0, stance_hip: float = 0.0,
+    def passing(swing: str, dt: float, reach: float = 1.0, stance_hip: float | None = None,
                 general: str | None = None) -> Step:
         s, t = swing[0], ("r" if swing == "left" else "l")
         stance = "right" if swing == "left" else "left"
-        # The stance thigh upright: the pelvis passes over the supporting foot at mid-stance,
-        # so the pelvis covers as much ground before a passing as after it and its speed stays
-        # even (a thigh 4 degrees back made it 1.55 m/s then 1.1 m/s within every step).
+        # The stance thigh at :data:`WALK_PASSING_HIP_DEG`: the pelvis passes the supporting
+        # foot just before the passing, and its speed stays nearly even within the step.
         return Step(P(stance, **{f"hip_{s}": 30 * reach, f"knee_{s}": 65 * reach,
-                                 f"ankle_{s}": 12, f"hip_{t}": stance_hip, f"knee_{t}": 3,
+                                 f"ankle_{s}": 12,
+                                 f"hip_{t}": WALK_PASSING_HIP_DEG if stance_hip is None
+                                 else stance_hip, f"knee_{t}": 3,
                                  "elb_l": 15, "elb_r": 15, "spine": 3}), dt,
                     general or f"The {swing} leg swings forward past the standing "
                     f"{'right' if swing == 'left' else 'left'} "
@@ -281,21 +295,23 @@ def _run(speed: float = RUN_SPEED) -> tuple[Step, ...]:
                     f"Both feet are off the ground in the flight phase, the {front} knee "
                     f"drives forward and the rear heel folds up")
 
-    def land(front: str, pace: float, pitch: float, dt: float = phase_s) -> Step:
+    def land(front: str, pace: float, pitch: float, dt: float = phase_s,
+             reach: float | None = None) -> Step:
         f, b = front[0], ("r" if front == "left" else "l")
         return Step(P(None, advance=RUN_SWEEP_SPEED * pace * dt, pitch=pitch,
-                      **{f"hip_{f}": 28 * pace, f"knee_{f}": 14, f"ankle_{f}": 5,
+                      **{f"hip_{f}": 28 * (pace if reach is None else reach), f"knee_{f}": 14,
+                         f"ankle_{f}": 5,
                          f"hip_{b}": -8 * pace, f"knee_{b}": 90,
                          **swing_arms(b, f, 2 * phase_s), **arms}), dt,
                     f"Running: the {front} foot lands a little ahead of the body, the knee "
                     f"slightly bent, the rear heel folded up; the arms pump opposite to the legs")
 
-    def mid(front: str, pace: float, pitch: float, short: float) -> Step:
+    def mid(front: str, pace: float, pitch: float, short: float, dt: float = phase_s) -> Step:
         f, b = front[0], ("r" if front == "left" else "l")
         return Step(P(front, pitch=pitch, **{f"hip_{f}": 20 - 9 * short, f"knee_{f}": 40,
                                              f"ankle_{f}": 0, f"hip_{b}": 22 * pace,
                                              f"knee_{b}": 100, **swing_arms(b, f, 3 * phase_s),
-                                             **arms}), phase_s,
+                                             **arms}), dt,
                     f"Mid-stance: the body passes over the flat {front} foot, its knee bent "
                     f"most, as the other leg swings through folded")
 
@@ -334,7 +350,8 @@ def _run(speed: float = RUN_SPEED) -> tuple[Step, ...]:
         steps += [mid(front, float(at[k]), float(lean[k]), 1 - float(at[k]) / full),
                   push(front, float(at[k + 1]), float(lean[k + 1]), 1 - float(at[k + 1]) / full),
                   apex(nxt, float(at[k + 2]), float(lean[k + 2])),
-                  land(nxt, float(at[k + 3]), float(lean[k + 3]))]
+                  land(nxt, float(at[k + 3]), float(lean[k + 3]),
+                       reach=RUN_BRAKE_REACH if i == len(paces) - 1 else None)]
         front = nxt
     # Braking (a runner stops over a step, not on the landing foot): after the slower last
     # steps the body passes over the last landing foot while the rear leg swings through,
@@ -344,7 +361,7 @@ def _run(speed: float = RUN_SPEED) -> tuple[Step, ...]:
     other = "right" if front == "left" else "left"
     last = paces[-1] / full
     steps += [
-        mid(front, paces[-1], float(lean[-1]), 1 - last),
+        mid(front, paces[-1], float(lean[-1]), 1 - last, RUN_BRAKE_MID_S),
         Step(P(front, **{f"hip_{r}": 30 * last, f"knee_{r}": 5, f"ankle_{r}": 8,
                          f"hip_{s}": -20 * last, f"knee_{s}": 10, f"ankle_{s}": -20 * last,
                          "elb_l": 40, "elb_r": 40, "spine": 4}), RUN_BRAKE_S,
