@@ -115,10 +115,11 @@ class GaitMetrics:
     strike to the next but one, m/s; None with fewer than three strikes: a clip that starts
     and stops at rest gets up to its gait's speed over its first steps, and this is that
     speed); pelvis surge (the coefficient of variation of the horizontal pelvis speed within
-    a gait cycle, frame by frame, median over the cycles; None with fewer than three strikes:
-    a walker's pelvis speeds up and slows down by about a tenth within each cycle, CMU
-    walks and runs 0.09-0.10); pelvis bob (median over steps of the pelvis height range
-    within a step, m; None without steps); arm swing (fore-aft range, 5th to 95th percentile, of each wrist relative
+    a gait cycle, frame by frame about its running mean over one cycle, median over the
+    cycles; None with fewer than three strikes: a walker's pelvis slows a little over
+    mid-stance and speeds up into double support, CMU walk 0.09, run 0.07); pelvis bob (median
+    over steps of the pelvis height range within a step, m; None without steps); arm swing
+    (fore-aft range, 5th to 95th percentile, of each wrist relative
     to the pelvis along the heading, mean of both arms, m); the correlation of the arms'
     fore-aft difference with the feet's (negative: the arms swing opposite to the legs; None
     when either does not move); the mean forward lean of the torso (pelvis to neck against
