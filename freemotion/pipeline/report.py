@@ -81,7 +81,7 @@ class MotionSource(str, Enum):
 #: (:func:`freemotion.tracking.metrics.tracking_metrics`, then what the pipeline adds).
 _TRACKING_KEYS = ("success", "mpjpe_mm", "mpjpe_local_mm", "accel_error", "max_error_m",
                   "failed_frame", "frames_compared", "frames_reference", "tracker", "reason",
-                  "wall_s_per_motion_s")
+                  "wall_s_per_motion_s", "cpu_s_per_motion_s")
 
 
 @dataclass
@@ -93,7 +93,8 @@ class TrackingReport:
     mean (mm, world frame), ``mpjpe_local_mm`` relative to the pelvis (mm), ``max_error_m`` the
     worst frame's mean (m), ``accel_error`` mm/frame². ``failed_frame`` is the first frame that
     failed (None on success), ``reason`` the tracker's word for it, ``wall_s_per_motion_s``
-    seconds of computation per second of motion.
+    and ``cpu_s_per_motion_s`` wall and CPU seconds (all the process's threads) of computation
+    per second of motion.
     """
 
     tracker: str
@@ -107,6 +108,7 @@ class TrackingReport:
     frames_reference: int | None = None
     reason: str | None = None
     wall_s_per_motion_s: float | None = None
+    cpu_s_per_motion_s: float | None = None
     extra: dict[str, Any] = field(default_factory=dict)
 
     @property

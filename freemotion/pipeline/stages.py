@@ -230,7 +230,8 @@ def track(ctx: StageContext, kinematic: Clip, scene: Scene, tracker: str,
         metrics.update(success=bool(result.success and metrics["success"]), tracker=tracker,
                        reason=result.reason or metrics["failure"],
                        failed_frame=None if result.success and metrics["success"] else failed,
-                       wall_s_per_motion_s=result.wall_s_per_motion_s)
+                       wall_s_per_motion_s=result.wall_s_per_motion_s,
+                       cpu_s_per_motion_s=result.cpu_s_per_motion_s)
         tracked.meta.update(instruction=ctx.report.instruction, source=f"tracked:{tracker}")
         tracked.save(folder / TRACKED)
         write_text(folder / TRACKING, json.dumps(metrics, indent=2, default=float))

@@ -28,8 +28,9 @@ class TrackResult:
     """A simulated clip (the reference's frame rate, frames up to the end or to the failure) and
     how the run went. ``failed_frame`` is the reference frame at which tracking failed (the mean
     body error went over 0.5 m, the character fell out of the scene, or the simulation diverged),
-    ``reason`` says which; ``wall_s`` is the wall time of the run and ``motion_s`` the simulated
-    seconds of motion; ``info`` has tracker-specific numbers."""
+    ``reason`` says which; ``wall_s`` is the wall time of the run, ``cpu_s`` the CPU time this
+    process spent in it (all its threads: the rollouts run on several) and ``motion_s`` the
+    simulated seconds of motion; ``info`` has tracker-specific numbers."""
 
     clip: Clip
     success: bool
@@ -37,12 +38,18 @@ class TrackResult:
     reason: str = ""
     wall_s: float = 0.0
     motion_s: float = 0.0
+    cpu_s: float = 0.0
     info: dict[str, Any] = field(default_factory=dict)
 
     @property
     def wall_s_per_motion_s(self) -> float:
         """Wall seconds spent per simulated second of motion."""
         return self.wall_s / max(self.motion_s, 1e-9)
+
+    @property
+    def cpu_s_per_motion_s(self) -> float:
+        """CPU seconds (all of this process's threads) per simulated second of motion."""
+        return self.cpu_s / max(self.motion_s, 1e-9)
 
 
 @runtime_checkable

@@ -143,12 +143,10 @@ def measure_run(tracker: Tracker, clip: Clip, scene: Scene) -> dict:
     """Track ``clip`` in ``scene`` once: one benchmark row (JSON-ready). ``success`` is tracked
     to the end and within the posture bounds; MPJPE, the :data:`POSTURE_KEYS`, the tracker's
     reason, motion and reference seconds, wall seconds, and wall and CPU seconds (this process's
-    threads) per second of motion."""
+    threads) per second of motion (:class:`~freemotion.tracking.base.TrackResult`'s)."""
     from freemotion.tracking.metrics import measure_tracking
 
-    cpu0 = time.process_time()
     res = tracker.track(clip, scene)
-    cpu = time.process_time() - cpu0
     m = measure_tracking(clip, res.clip).to_dict()
     return {"scene": scene.type, "success": bool(res.success and m["success"]),
             "mpjpe_mm": m["mpjpe_mm"], "mpjpe_local_mm": m["mpjpe_local_mm"],
@@ -156,7 +154,7 @@ def measure_run(tracker: Tracker, clip: Clip, scene: Scene) -> dict:
             "frames": clip.num_frames, **{k: m[k] for k in POSTURE_KEYS},
             "reason": res.reason, "motion_s": res.motion_s, "reference_s": clip.duration,
             "wall_s": res.wall_s, "wall_s_per_motion_s": res.wall_s_per_motion_s,
-            "cpu_s_per_motion_s": cpu / max(res.motion_s, 1e-9)}
+            "cpu_s_per_motion_s": res.cpu_s_per_motion_s}
 
 
 def bench_tracking(tracker_name: str = "sampling", clips: list[str] | None = None,

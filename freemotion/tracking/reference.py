@@ -175,7 +175,7 @@ def run_tracking(ref: Reference, policy: Policy, *, stop_on_failure: bool = True
     spec = mujoco.mjtState.mjSTATE_INTEGRATION  # with the solver's warm start: exact replays
     saved = np.empty((ref.n_windows, mujoco.mj_stateSize(m, spec))) if rewind else None
     rewinds = 0
-    t0 = time.perf_counter()
+    t0, cpu0 = time.perf_counter(), time.process_time()
     w = 0
     while w < ref.n_windows:
         if saved is not None:
@@ -220,7 +220,7 @@ def run_tracking(ref: Reference, policy: Policy, *, stop_on_failure: bool = True
         if progress is not None:
             progress(w + 1, ref.n_windows)
         w += 1
-    wall = time.perf_counter() - t0
+    wall, cpu = time.perf_counter() - t0, time.process_time() - cpu0
     frames = np.flatnonzero(ref.frame_steps <= done_step)
     lay = sim.layout
     qs = qpos[ref.frame_steps[frames]]
@@ -232,5 +232,5 @@ def run_tracking(ref: Reference, policy: Policy, *, stop_on_failure: bool = True
         failed_frame = min(int(np.searchsorted(ref.frame_steps, failed_step)),
                            ref.clip.num_frames - 1)
     return TrackResult(clip=clip, success=failed_step is None, failed_frame=failed_frame,
-                       reason=reason, wall_s=wall, motion_s=done_step * ref.dt,
+                       reason=reason, wall_s=wall, motion_s=done_step * ref.dt, cpu_s=cpu,
                        info={**(info or {}), **({"rewinds": rewinds} if rewind else {})})

@@ -72,8 +72,9 @@ class TrackReport:
     """How a run went: what ``metrics.json`` holds (:meth:`to_dict`) and where it was written.
 
     ``metrics`` is :func:`freemotion.tracking.metrics.clip_metrics` of the reference and the
-    tracked clip; ``success`` is the tracker's verdict and those metrics' together; ``wall_s``
-    and ``motion_s`` are the run's wall seconds and simulated seconds of motion; ``scene`` the
+    tracked clip; ``success`` is the tracker's verdict and those metrics' together; ``wall_s``,
+    ``cpu_s`` and ``motion_s`` are the run's wall seconds, CPU seconds (all the process's
+    threads) and simulated seconds of motion; ``scene`` the
     scene as a dict; ``video`` the video's file name (None when not written)."""
 
     out: Path
@@ -84,6 +85,8 @@ class TrackReport:
     wall_s: float
     motion_s: float
     wall_s_per_motion_s: float
+    cpu_s: float
+    cpu_s_per_motion_s: float
     scene: dict[str, Any]
     video: str | None
     #: Remarks for the user about the run (none are made so far; the key stays in the file).
@@ -105,7 +108,8 @@ class TrackReport:
         out = dict(self.metrics)
         out.update(success=self.success, tracker=self.tracker, reason=self.reason,
                    wall_s=self.wall_s, motion_s=self.motion_s,
-                   wall_s_per_motion_s=self.wall_s_per_motion_s, scene=self.scene,
+                   wall_s_per_motion_s=self.wall_s_per_motion_s, cpu_s=self.cpu_s,
+                   cpu_s_per_motion_s=self.cpu_s_per_motion_s, scene=self.scene,
                    video=self.video, notes=list(self.notes))
         return out
 
@@ -143,6 +147,7 @@ def track_to_folder(clip: str | Path, out: str | Path, *, scene: str | None = No
     run = TrackReport(out=out, metrics=metrics, success=bool(res.success and metrics["success"]),
                       tracker=options.tracker, reason=res.reason, wall_s=res.wall_s,
                       motion_s=res.motion_s, wall_s_per_motion_s=res.wall_s_per_motion_s,
+                      cpu_s=res.cpu_s, cpu_s_per_motion_s=res.cpu_s_per_motion_s,
                       scene=sc.to_dict(), video=video)
     (out / "metrics.json").write_text(json.dumps(run.to_dict(), indent=2))
     return run

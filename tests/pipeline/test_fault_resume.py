@@ -51,7 +51,8 @@ ARGS = ["generate", TEXT, "--llm", "openai:planner", "--tracker", "pd", "--max-k
 #: interrupted attempt, pictures rendered).
 TIMED = {"report.json", "state.json", "tracking.json"}
 TIMING_KEYS = {"seconds", "wall_time_s", "render_s", "model_wait_s", "time_outside_model_s",
-               "seconds_per_keyframe_outside_model", "wall_s_per_motion_s", "resumed_calls",
+               "seconds_per_keyframe_outside_model", "wall_s_per_motion_s", "cpu_s_per_motion_s",
+               "resumed_calls",
                "render_ms", "renders"}
 TRANSCRIPT = "transcript.jsonl"
 

@@ -45,8 +45,12 @@ def test_track_to_folder_writes_the_run_and_reports_its_stages(tmp_path):
     assert list(metrics)[0] == "success"  # in place of clip_metrics' own verdict
     # The keys ``freemotion track`` always wrote: clip_metrics' keys, then the run's.
     assert list(metrics) == [*run.metrics, "tracker", "reason", "wall_s", "motion_s",
-                             "wall_s_per_motion_s", "scene", "video", "notes"]
+                             "wall_s_per_motion_s", "cpu_s", "cpu_s_per_motion_s", "scene",
+                             "video", "notes"]
     assert metrics["notes"] == [] and metrics["reason"] == run.reason
+    # CPU seconds are measured (the process's, over the tracking loop), beside the wall's
+    assert metrics["cpu_s"] > 0 and metrics["cpu_s_per_motion_s"] == pytest.approx(
+        metrics["cpu_s"] / metrics["motion_s"])
     assert metrics["tracker"] == "pd" and metrics["scene"]["type"] == "flat"
     assert metrics["mpjpe_mm"] == pytest.approx(run.mpjpe_mm) and run.success == metrics["success"]
     ref = SYNTHETIC_CLIPS["standing"]()
