@@ -47,6 +47,7 @@ from freemotion.physics.scene import Scene
 from freemotion.physics.sim import Simulation
 from freemotion.tracking.base import Progress, TrackerError, TrackResult
 from freemotion.tracking.feedforward import feedforward_at_steps, flight_steps, long_phases
+from freemotion.tracking.metrics import POSTURE_BOUNDS, PostureBounds
 from freemotion.tracking.reference import Reference, run_tracking
 
 #: Knot-noise scale per joint (times ``SamplingConfig.noise``): the legs and the lower trunk carry
@@ -114,6 +115,13 @@ class CostWeights:
     # lost the head bound (bench/results/2026-12-24-lie-on-the-bed.md).
     objects: float = 0.0  # mean world error of the bodies touching an object (m; Reference)
     fall: float = 10.0  # added per step when the mean body error exceeds 0.35 m
+    # Success asks for the posture bounds at every frame, but the terms above are means over
+    # the horizon: a plan that grazes a bound for a few frames costs hardly more than one that
+    # keeps clear of it. This term sees the plan's worst step: per plan, this weight times the
+    # squared excess of the pelvis or torso angle and of the head offset over ``bounds_from``
+    # of :data:`~freemotion.tracking.metrics.POSTURE_BOUNDS` (1 at the bound; 0: off).
+    bounds: float = 0.0  # per plan, on its worst step (each bound's fraction, squared)
+    bounds_from: float = 0.7  # fraction of each posture bound where the term starts
 
 
 @dataclass(frozen=True)
@@ -454,22 +462,37 @@ class _Planner:
             c = c + wts.objects * ((err * touching[None]).sum(-1)
                                    / np.maximum(touching.sum(-1), 1)[None])
         torso = head = None
-        if wts.torso or self.accepting:
+        if wts.torso or self.accepting or wts.bounds:
             torso = frames_angle(body_frames(pos, self.torso_frame), self.ref_torso[steps][None])
             if wts.torso:
                 c = c + wts.torso * torso
-        if wts.head or self.accepting:
+        if wts.head or self.accepting or wts.bounds:
             h = self.head
             off = (pos[:, :, h, :2] - pos[:, :, 0, :2]) - (rpos[:, :, h, :2] - rpos[:, :, 0, :2])
             head = np.linalg.norm(off, axis=-1)
             if wts.head:
                 c = c + wts.head * head
         total = c.mean(axis=1)
+        if wts.bounds and torso is not None and head is not None:
+            total = total + wts.bounds * bound_excess(np.maximum(drot, torso), head,
+                                                      wts.bounds_from).max(axis=1)
         worst = None
         if self.accepting and torso is not None and head is not None:
             worst = np.stack([d_world.max(axis=1), np.maximum(drot, torso).max(axis=1),
                               head.max(axis=1)], axis=1)
         return np.where(np.isfinite(total), total, np.inf), worst
+
+
+def bound_excess(angle: np.ndarray, head: np.ndarray, start: float,
+                 bounds: PostureBounds = POSTURE_BOUNDS) -> np.ndarray:
+    """Squared excess over ``start`` (a fraction of each bound) of an orientation error
+    ``angle`` (rad) and a head-offset error ``head`` (m), each as a fraction of its bound,
+    scaled to read 1 at the bound and summed over the two; same shape as the inputs."""
+    def part(x: np.ndarray, bound: float) -> np.ndarray:
+        return np.square(np.maximum(x / bound - start, 0.0) / (1.0 - start))
+
+    return (part(angle, float(np.radians(bounds.orientation_deg)))
+            + part(head, bounds.head_offset_m))
 
 
 def body_frames(pos: np.ndarray, joints: tuple[int, ...]) -> np.ndarray:

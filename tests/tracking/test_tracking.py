@@ -289,3 +289,42 @@ def test_early_acceptance_in_plain_windows_rolls_out_the_first_plans_alone(clip)
     assert 2 * easy.info["rollout_steps"] == plain.info["rollout_steps"]
     with pytest.raises(TrackerError, match="accept_samples 0 or >= 3"):
         make_tracker("sampling", accept_samples=2)
+
+
+def test_bound_term_reads_one_at_each_posture_bound_and_nothing_well_inside():
+    from freemotion.tracking.metrics import POSTURE_BOUNDS
+    from freemotion.tracking.sampling import bound_excess
+
+    at = np.radians(POSTURE_BOUNDS.orientation_deg)
+    head = POSTURE_BOUNDS.head_offset_m
+    angle = np.array([0.0, 0.69 * at, at, 0.85 * at, 0.0, 0.0, at])
+    offset = np.array([0.0, 0.0, 0.0, 0.0, head, 1.3 * head, head])
+    got = bound_excess(angle, offset, 0.7)
+    # 0.85 of the bound is half-way from 0.7 to 1: a quarter; 1.3 is twice past the bound: 4
+    assert got == pytest.approx([0.0, 0.0, 1.0, 0.25, 1.0, 4.0, 2.0])
+
+
+def test_bound_term_adds_its_weight_times_each_plans_worst_step(clip):
+    """The term is added once per plan, on the plan's worst step, beside the mean terms."""
+    import mujoco
+
+    from freemotion.tracking.reference import Reference
+    from freemotion.tracking.sampling import CostWeights, SamplingConfig, _Planner
+
+    ref = Reference(clip.slice(0, 12), Scene.flat())
+    planner = _Planner(ref, SamplingConfig(threads=1, samples=4))
+    weighted = _Planner(ref, SamplingConfig(threads=1, samples=4,
+                                            weights=CostWeights(bounds=2.0, bounds_from=0.0)))
+    sim = ref.sim
+    q0, v0 = ref.start_state()
+    sim.data.qpos[:], sim.data.qvel[:] = q0, v0
+    mujoco.mj_forward(sim.model, sim.data)
+    for p in (planner, weighted):
+        mujoco.mj_getState(sim.model, sim.data, p._state, p.spec)
+    # a plan that tilts the trunk: every plan's worst step is off the reference
+    rng = np.random.default_rng(0)
+    res = 0.3 * rng.standard_normal((4, planner.n_win, 23, 3))
+    base = planner.nominal_targets(0, planner.n_win)[None]
+    plain, _ = planner._rollout_cost(base, res, 0)
+    more, _ = weighted._rollout_cost(base, res, 0)
+    assert np.all(more > plain)
