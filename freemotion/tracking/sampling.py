@@ -119,7 +119,9 @@ class CostWeights:
     # the horizon: a plan that grazes a bound for a few frames costs hardly more than one that
     # keeps clear of it. This term sees the plan's worst step: per plan, this weight times the
     # squared excess of the pelvis or torso angle and of the head offset over ``bounds_from``
-    # of :data:`~freemotion.tracking.metrics.POSTURE_BOUNDS` (1 at the bound; 0: off).
+    # of :data:`~freemotion.tracking.metrics.POSTURE_BOUNDS` (1 at the bound). Off: at 1 it
+    # held the CMU run's torso but lost the chair clip and the start-stop clips' balance
+    # (12 of 21 CMU runs within the bounds against 13; docs/tracking.md).
     bounds: float = 0.0  # per plan, on its worst step (each bound's fraction, squared)
     bounds_from: float = 0.7  # fraction of each posture bound where the term starts
 
