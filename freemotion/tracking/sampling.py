@@ -276,6 +276,9 @@ class _Planner:
         self.rollout_steps = 0
         self.accepted = 0  # windows whose first plans passed the test (accept_error)
         self.accepting = cfg.accept_samples > 0 or cfg.accept_boosts
+        #: whether the cost needs the per-step posture errors besides its own terms: early
+        #: acceptance tests them, the bounds term weighs their worst step
+        self.posture = self.accepting or bool(cfg.weights.bounds)
         #: early acceptance's limits on a plan's worst body error (m), pelvis or torso angle
         #: (rad) and head offset (m) over the horizon
         self.accept_limits = np.array([cfg.accept_error, np.radians(cfg.accept_rot_deg),
@@ -464,24 +467,26 @@ class _Planner:
             c = c + wts.objects * ((err * touching[None]).sum(-1)
                                    / np.maximum(touching.sum(-1), 1)[None])
         torso = head = None
-        if wts.torso or self.accepting or wts.bounds:
+        if wts.torso or self.posture:
             torso = frames_angle(body_frames(pos, self.torso_frame), self.ref_torso[steps][None])
             if wts.torso:
                 c = c + wts.torso * torso
-        if wts.head or self.accepting or wts.bounds:
+        if wts.head or self.posture:
             h = self.head
             off = (pos[:, :, h, :2] - pos[:, :, 0, :2]) - (rpos[:, :, h, :2] - rpos[:, :, 0, :2])
             head = np.linalg.norm(off, axis=-1)
             if wts.head:
                 c = c + wts.head * head
         total = c.mean(axis=1)
-        if wts.bounds and torso is not None and head is not None:
-            total = total + wts.bounds * bound_excess(np.maximum(drot, torso), head,
-                                                      wts.bounds_from).max(axis=1)
         worst = None
-        if self.accepting and torso is not None and head is not None:
-            worst = np.stack([d_world.max(axis=1), np.maximum(drot, torso).max(axis=1),
-                              head.max(axis=1)], axis=1)
+        if torso is not None and head is not None and self.posture:
+            trunk = np.maximum(drot, torso)  # the worse of pelvis and torso, per step
+            if wts.bounds:
+                total = total + wts.bounds * bound_excess(trunk, head,
+                                                          wts.bounds_from).max(axis=1)
+            if self.accepting:
+                worst = np.stack([d_world.max(axis=1), trunk.max(axis=1), head.max(axis=1)],
+                                 axis=1)
         return np.where(np.isfinite(total), total, np.inf), worst
 
 

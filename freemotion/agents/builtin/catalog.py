@@ -218,16 +218,14 @@ def _walk(step: float = 30.0, back: float = 23.0, arm: float = 39.0) -> tuple[St
                     f"The {front} heel touches the ground one step ahead while the other foot "
                     f"pushes off behind; the arms swing opposite to the legs")
 
-    def passing(swing: str, dt: float, reach: float = 1.0, stance_hip: float | None = None,
-                general: str | None = None) -> Step:
+    def passing(swing: str, dt: float, reach: float = 1.0,
+                stance_hip: float = WALK_PASSING_HIP_DEG, general: str | None = None) -> Step:
         s, t = swing[0], ("r" if swing == "left" else "l")
         stance = "right" if swing == "left" else "left"
         # The stance thigh at :data:`WALK_PASSING_HIP_DEG`: the pelvis passes the supporting
         # foot just before the passing, and its speed stays nearly even within the step.
         return Step(P(stance, **{f"hip_{s}": 30 * reach, f"knee_{s}": 65 * reach,
-                                 f"ankle_{s}": 12,
-                                 f"hip_{t}": WALK_PASSING_HIP_DEG if stance_hip is None
-                                 else stance_hip, f"knee_{t}": 3,
+                                 f"ankle_{s}": 12, f"hip_{t}": stance_hip, f"knee_{t}": 3,
                                  "elb_l": 15, "elb_r": 15, "spine": 3}), dt,
                     general or f"The {swing} leg swings forward past the standing "
                     f"{'right' if swing == 'left' else 'left'} "
