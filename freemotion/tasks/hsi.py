@@ -43,7 +43,7 @@ BUILTIN_TRIALS = 10  # the 30 trials take about an hour on 2 cores (bench/result
 #: Free space between the object's footprint and the start (m), drawn uniformly.
 START_GAP_M = (0.6, 2.0)
 #: Keyframes allowed per trial (walking there takes many).
-MAX_KEYFRAMES = 64  # a walk around a sofa to its front takes up to 53
+MAX_KEYFRAMES = 80  # a walk around a sofa to its front takes up to 53; a lie with scoots 70
 
 
 @dataclass(frozen=True)

@@ -10,6 +10,7 @@ import mujoco
 import numpy as np
 
 from freemotion.agents.builtin import BuiltinPlanner
+from freemotion.agents.builtin.taskplan import SCOOT_KEEP, SCOOT_M
 from freemotion.body.pose import Pose
 from freemotion.body.skeleton import SKELETON
 from freemotion.motion.contacts import clean_contacts
@@ -26,7 +27,10 @@ HOLD_S = 2.0
 #: rests on it may be above it.
 IN_M, OVER_M = 0.005, 0.025
 RESTING = {"pelvis on the edge of the bed": ("left_hip", "right_hip"),
-           "swings the legs onto the mattress": ("left_hip", "right_hip", "left_ankle"),
+           "stretches the legs onto the mattress": ("left_hip", "right_hip", "left_ankle"),
+           "puts both hands on the mattress": ("left_hip", "right_hip", "left_fingers",
+                                               "right_fingers"),
+           "moves the lifted pelvis": ("left_fingers", "right_fingers"),
            "lies back": ("pelvis", "head"),
            "rests lying": ("pelvis", "head")}
 
@@ -64,6 +68,21 @@ def test_the_planned_lie_rests_on_the_bed_and_stays_there_in_the_simulation():
                 assert dist[part] <= OVER_M, (text, part, dist[part])
     m = contact_metrics(clean, "head", case.meta["target"])
     assert m["success"] and m["contact_error_m"] < 0.04, m
+
+    # Before lying back the body has scooted, seated, to near the bed's middle line (the head
+    # target's line along the bed), in scoots of at most SCOOT_M, seated between them.
+    mattress = next(g for g in range(sim.model.ngeom)
+                    if (sim.model.geom(g).name or "").endswith("_mattress"))
+    across = sim.data.geom_xmat[mattress].reshape(3, 3)[:, 1]  # the box's width axis
+    target = np.array(case.meta["target"])
+    pelvis = SKELETON.index["pelvis"]
+    seated = [k for k, s in enumerate(steps)
+              if "stretches the legs" in s.general or "sits down again" in s.general]
+    off = [float((clean.joint_positions()[frames[k + 1], pelvis] - target) @ across)
+           for k in seated]
+    assert len(off) >= 3 and abs(off[0]) > 0.3, off  # this bed needs scoots
+    assert abs(off[-1]) <= SCOOT_KEEP + 0.01, off
+    assert np.all(np.abs(np.diff(np.abs(off))) <= SCOOT_M + 1e-3), off
 
     last = clean.num_frames - 1
     hold = held_last_frame(clean, HOLD_S)

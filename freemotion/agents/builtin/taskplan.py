@@ -105,9 +105,42 @@ SHOULDER_SIDE = 0.17
 #: pillow is taken to lie this far in from the bed's head end (m).
 HEAD_TO_PELVIS = 0.58
 EDGE_IN = 0.18
+#: Sitting down on the bed's edge, the crouch on the way puts the pelvis this share of the way
+#: back over the mattress (half way down): a high, sharp-edged seat that the pelvis reaches
+#: moving back as much as down caught the tracked buttocks on its edge, 4-7 cm short of the
+#: seat, and the reference went on without them.
+EDGE_SIT_BACK_FIRST = 0.75
 PILLOW_IN = 0.2
 #: … and the body pauses this long (s) seated with the legs on the mattress before lying back.
 LIE_PAUSE_S = 0.3
+#: Seated on the bed's edge, the body draws the knees up over this long (s) turning this
+#: share of the way round (the feet rise over the mattress before the legs swing over it),
+#: then turns the rest of the way to face the foot end over this long (s; a faster turn left
+#: the tracked pelvis 17° behind: its seat pivots on the mattress against friction).
+LIE_KNEES_UP_S = 0.5
+LIE_TURN_FIRST = 0.25
+LIE_TURN_S = 1.5
+#: Lying back from sitting, the pelvis rolls back onto the sacrum and its joint moves this
+#: far (m) toward the head (0.137 m in a tracked lie): the body sits that much further toward
+#: the foot end, and the head lands on its target.
+LIE_ROLL = 0.13
+#: … then scoots sideways to the bed's middle line (:func:`_scoot`): at most this far per
+#: scoot (m), the pelvis lifted this much (m), the torso leaning back this much (deg) with
+#: the hands this far behind the hips and out to either side of the move's middle (m; the
+#: arms, 0.60 m from shoulder to fingers, reach the mattress only so: sitting upright the
+#: shoulders are 0.61 m above it), and it stops this far (m) short of the middle line.
+SCOOT_M = 0.15
+SCOOT_LIFT = 0.05
+SCOOT_LEAN_DEG = -20.0
+SCOOT_HAND_BACK = 0.25
+SCOOT_HAND_OUT = 0.22
+SCOOT_KEEP = 0.05
+#: A hand pushing on a surface, fingers down, has its fingers' joint this high above it (m):
+#: the fingers' capsule (:data:`~freemotion.body.skeleton.SKELETON`) reaches that far.
+_FINGERS = SKELETON.joints[SKELETON.index["right_fingers"]].segments[0]
+FINGERS_UP = float(np.linalg.norm(SKELETON.landmark_agent(SKELETON.bone_end("right_fingers"))
+                                  - SKELETON.landmark_agent("right_fingers"))
+                   - _FINGERS.inset + _FINGERS.radius)
 #: The way to an object (:func:`route`) keeps this much free space (m) around its
 #: :class:`Footprint` until the last stretch in to the stand point; an object whose size the
 #: text does not give is taken as a square of half side :data:`OBJECT_RADIUS` (m).
@@ -488,7 +521,7 @@ def _sit(hint: TaskHint, w: Walker) -> None:
 
 
 def _sit_down(w: Walker, seat: np.ndarray, front: np.ndarray, what: str, *,
-              rest: bool) -> np.ndarray:
+              rest: bool, back_first: float = 0.5) -> np.ndarray:
     """Sit from standing onto ``seat`` (the surface point under the pelvis, agent frame),
     facing ``front``: a crouch that lowers the pelvis back toward it, then seated with level
     thighs resting on the surface (the pelvis :data:`SEAT_CLEARANCE` above it) and the feet
@@ -497,7 +530,8 @@ def _sit_down(w: Walker, seat: np.ndarray, front: np.ndarray, what: str, *,
     feet = (("left_ankle", tuple(w.feet["left"])), ("right_ankle", tuple(w.feet["right"])))
     target = seat + np.array([0.0, SEAT_CLEARANCE, 0.0])
     now = w.centre() + np.array([0.0, PELVIS_Y, 0.0])
-    half = (now + target) / 2 + np.array([0.0, -0.03, 0.0])
+    half = now + (target - now) * np.array([back_first, 0.5, back_first])
+    half[1] -= 0.03
     w.steps.append(Step(Posture({"hip_l": 45, "hip_r": 45, "knee_l": 50, "knee_r": 50,
                                  "spine": 25, "sh_l": 30, "sh_r": 30}, anchor=None,
                                 place=(("pelvis", tuple(half)),) + feet), 0.8,
@@ -546,17 +580,60 @@ def _reach(hint: TaskHint, w: Walker) -> None:
                         0.5, "The right fingers stay on the target"))
 
 
+def _scoot(w: Walker, sitting: Posture, pelvis: np.ndarray, facing: np.ndarray,
+           inward: np.ndarray, distance: float, top: float) -> None:
+    """Shift a body sitting with stretched legs (facing ``facing``) ``distance`` (m) sideways
+    toward ``inward`` (unit horizontal agent-frame vectors) in scoots of at most
+    :data:`SCOOT_M`. Per scoot the torso leans back and the hands go down on the mattress (its
+    top at height ``top``) behind the hips, either side of the move's middle; the arms take
+    the weight while the pelvis rises :data:`SCOOT_LIFT`, moves and sits down again. A seated
+    pelvis pressed on the mattress cannot slide (the tracked lie that slid it to the middle
+    line while lying back lay where it sat)."""
+    n = math.ceil(distance / SCOOT_M - 1e-9)
+    if n <= 0:
+        return
+    # Full scoots first: the outer hand of the first stays on the mattress (the seat is
+    # EDGE_IN from its edge, the hand SCOOT_HAND_OUT out from the middle of the move).
+    lengths = [SCOOT_M] * (n - 1) + [distance - SCOOT_M * (n - 1)]
+    up = np.array([0.0, SCOOT_LIFT, 0.0])
+    back = -SCOOT_HAND_BACK * facing
+    out = SCOOT_HAND_OUT * np.cross(facing, [0.0, 1.0, 0.0])
+    leaning = replace(sitting, angles={**sitting.angles, "spine": SCOOT_LEAN_DEG})
+    at = pelvis
+    for length in lengths:
+        step = length * inward
+        mid = at + step / 2 + back
+        hands = (("left_fingers", _on(mid - out, top)), ("right_fingers", _on(mid + out, top)))
+        w.steps.append(Step(replace(leaning, place=(("pelvis", tuple(at)),) + hands), 0.4,
+                            "The humanoid leans back and puts both hands on the mattress "
+                            "behind the hips"))
+        for place, dt, text in (
+                (at + up, 0.3, "pushes on the hands and lifts the pelvis off the mattress"),
+                (at + step + up, 0.35, "moves the lifted pelvis sideways toward the middle "
+                 "of the bed"),
+                (at + step, 0.3, "sits down again, further in")):
+            w.steps.append(Step(replace(leaning, place=(("pelvis", tuple(place)),) + hands), dt,
+                                f"The humanoid {text}"))
+        at = at + step
+
+
+def _on(p: np.ndarray, top: float) -> tuple[float, float, float]:
+    """A hand's fingers resting on a surface at height ``top`` under ``p`` (agent frame)."""
+    return (float(p[0]), top + FINGERS_UP, float(p[2]))
+
+
 def _lie(hint: TaskHint, w: Walker) -> None:
     head = np.array(hint.point)
     toward = _flat(hint.feet_toward if hint.feet_toward is not None else w.centre() - head)
     side = _flat(hint.approach if hint.approach is not None else np.cross(toward, [0, 1.0, 0]))
     half_w = (hint.width or 1.0) / 2
     top = hint.mattress_y if hint.mattress_y is not None else head[1] - 0.1
-    # Sit on the side edge at the pelvis's place along the bed. The body turns on the seat
-    # without moving it (a seated body cannot slide on a mattress: the plan that shifted the
-    # pelvis 35 % of the way to the middle line while turning lost the tracked pelvis there),
-    # and reaches the middle line as it lies back.
-    seat = head + HEAD_TO_PELVIS * toward + (half_w - EDGE_IN) * side
+    # Sit on the side edge, LIE_ROLL further toward the foot end than the lying pelvis. The
+    # body turns on the seat without moving it (a seated body cannot slide on a mattress: the
+    # plan that shifted the pelvis 35 % of the way to the middle line while turning lost the
+    # tracked pelvis there), then scoots to near the middle line (:func:`_scoot`) and lies
+    # back.
+    seat = head + (HEAD_TO_PELVIS + LIE_ROLL) * toward + (half_w - EDGE_IN) * side
     seat[1] = top
     h = heading_of(side)
     length = hint.length or 2.0
@@ -564,33 +641,37 @@ def _lie(hint: TaskHint, w: Walker) -> None:
     stand = seat + SIT_FEET_AHEAD * side
     way = route(w.path, stand, side, Footprint(centre, toward, (length / 2, half_w)))
     w.walk_to(stand, h, via=way[:-1])
-    on_seat = (("pelvis", tuple(_sit_down(w, seat, side, "the edge of the bed",
-                                          rest=False))),)
-    # Turn on the seat and swing the legs onto the mattress (a yaw only: the animator's pelvis
+    on_seat = (("pelvis", tuple(_sit_down(w, seat, side, "the edge of the bed", rest=False,
+                                          back_first=EDGE_SIT_BACK_FIRST))),)
+    # Turn on the seat and put the legs on the mattress (a yaw only: the animator's pelvis
     # command applies one rotation, so the turn and the tilt back are separate keyframes),
     # then lie back with the head on the target. Every pose below rests on the bed (MuJoCo's
-    # collision: bench/results/2026-12-24-lie-on-the-bed.md): half-way round the knees are
-    # drawn up so that the feet pass over the mattress's edge (turning the seated legs
-    # straight round swept the shins 11 cm through it), the hands by the thighs; seated, the
+    # collision: bench/results/2026-12-24-lie-on-the-bed.md): the knees are drawn up before
+    # most of the turn so that the feet pass over the mattress's edge (turning the seated legs
+    # straight round swept the shins 11 cm through it; turning with the heels on the mattress
+    # left the tracked pelvis 22° short of the turn), the hands by the thighs; seated, the
     # legs lie straight on the mattress (hip flexion a little past 90°, feet following the
     # shins, toes up); lying, the pelvis is on the mattress and the upper back and head are
     # raised onto the pillow, the head tilted back onto it (level legs and a straight body
     # sank 4.5 cm into the mattress and 5.5 cm into the pillow, and the contact clean-up
     # lifted the whole reference that far over the bed the simulated body lay on).
     yaw = wrap(heading_of(toward) - w.heading)
-    w.steps.append(Step(Posture({"hip_l": 130, "hip_r": 130, "knee_l": 60, "knee_r": 60,
-                                 "spine": -5, "sh_l": 10, "sh_r": 10}, anchor=None,
-                                yaw=yaw / 2, place=on_seat),
-                        0.6, "The humanoid turns on the bed, drawing the knees up to lift the "
-                        "feet over the mattress"))
+    knees_up = Posture({"hip_l": 130, "hip_r": 130, "knee_l": 60, "knee_r": 60, "spine": -5,
+                        "sh_l": 10, "sh_r": 10}, anchor=None, yaw=LIE_TURN_FIRST * yaw,
+                       place=on_seat)
+    w.steps.append(Step(knees_up, LIE_KNEES_UP_S, "The humanoid draws the knees up, lifting "
+                        "the feet over the mattress, and starts to turn on the bed"))
+    w.steps.append(Step(replace(knees_up, yaw=(1.0 - LIE_TURN_FIRST) * yaw), LIE_TURN_S,
+                        "The humanoid turns on the bed to face its foot end, knees drawn up"))
     sitting = Posture({"hip_l": 94, "hip_r": 94, "spine": 5, "sh_l": -20, "sh_r": -20},
-                      anchor=None, yaw=yaw / 2, feet_follow=True, place=on_seat, exact=True)
-    w.steps.append(Step(sitting, 0.7, "The humanoid turns on the bed and swings the legs onto "
-                        "the mattress, sitting with the legs stretched toward the foot end"))
+                      anchor=None, feet_follow=True, place=on_seat, exact=True)
+    w.steps.append(Step(sitting, 0.6, "The humanoid stretches the legs onto the mattress, "
+                        "sitting with the legs stretched toward the foot end"))
     # A pause seated before lying back: every angle comes to rest, so the hips straighten as
     # the pelvis tilts back (the knees carried on down from the swing, 12 cm into the mattress).
     w.steps.append(Step(replace(sitting, yaw=0.0), LIE_PAUSE_S,
                         "The humanoid sits still on the bed, legs stretched"))
+    _scoot(w, sitting, np.array(on_seat[0][1]), toward, -side, half_w - EDGE_IN - SCOOT_KEEP, top)
     lie = Posture({"sh_l": 5, "sh_r": 5, "hip_l": 3, "hip_r": 3, "spine": 24, "chest": -10,
                    "neck": -35}, anchor=None, pitch=-88.0, feet_follow=True, lift=top,
                   place=(("head", (float(head[0]), float("nan"), float(head[2]))),), exact=True)
