@@ -39,7 +39,7 @@ from freemotion.tasks.cases import Case
 POOL_SIZE = 20
 #: Trials per task: the paper's, and the default with the builtin planner (see docs/tasks.md).
 PAPER_TRIALS = 40
-BUILTIN_TRIALS = 10  # the 30 trials take about 1 h 40 min on 2 cores (bench/results, 2026-12-25)
+BUILTIN_TRIALS = 10  # the 30 trials take about 1 h 20 min on 2 cores (bench/results, 2026-12-25)
 #: Free space between the object's footprint and the start (m), drawn uniformly.
 START_GAP_M = (0.6, 2.0)
 #: Keyframes allowed per trial (walking there takes many).
