@@ -597,7 +597,7 @@ def _scoot(w: Walker, sitting: Posture, pelvis: np.ndarray, facing: np.ndarray,
     lengths = [SCOOT_M] * (n - 1) + [distance - SCOOT_M * (n - 1)]
     up = np.array([0.0, SCOOT_LIFT, 0.0])
     back = -SCOOT_HAND_BACK * facing
-    out = SCOOT_HAND_OUT * np.cross(facing, [0.0, 1.0, 0.0])
+    out = -SCOOT_HAND_OUT * left_of(heading_of(facing))  # to the body's right
     leaning = replace(sitting, angles={**sitting.angles, "spine": SCOOT_LEAN_DEG})
     at = pelvis
     for length in lengths:
@@ -641,8 +641,9 @@ def _lie(hint: TaskHint, w: Walker) -> None:
     stand = seat + SIT_FEET_AHEAD * side
     way = route(w.path, stand, side, Footprint(centre, toward, (length / 2, half_w)))
     w.walk_to(stand, h, via=way[:-1])
-    on_seat = (("pelvis", tuple(_sit_down(w, seat, side, "the edge of the bed", rest=False,
-                                          back_first=EDGE_SIT_BACK_FIRST))),)
+    seated = _sit_down(w, seat, side, "the edge of the bed", rest=False,
+                       back_first=EDGE_SIT_BACK_FIRST)
+    on_seat = (("pelvis", tuple(seated)),)
     # Turn on the seat and put the legs on the mattress (a yaw only: the animator's pelvis
     # command applies one rotation, so the turn and the tilt back are separate keyframes),
     # then lie back with the head on the target. Every pose below rests on the bed (MuJoCo's
@@ -669,9 +670,9 @@ def _lie(hint: TaskHint, w: Walker) -> None:
                         "sitting with the legs stretched toward the foot end"))
     # A pause seated before lying back: every angle comes to rest, so the hips straighten as
     # the pelvis tilts back (the knees carried on down from the swing, 12 cm into the mattress).
-    w.steps.append(Step(replace(sitting, yaw=0.0), LIE_PAUSE_S,
+    w.steps.append(Step(sitting, LIE_PAUSE_S,
                         "The humanoid sits still on the bed, legs stretched"))
-    _scoot(w, sitting, np.array(on_seat[0][1]), toward, -side, half_w - EDGE_IN - SCOOT_KEEP, top)
+    _scoot(w, sitting, seated, toward, -side, half_w - EDGE_IN - SCOOT_KEEP, top)
     lie = Posture({"sh_l": 5, "sh_r": 5, "hip_l": 3, "hip_r": 3, "spine": 24, "chest": -10,
                    "neck": -35}, anchor=None, pitch=-88.0, feet_follow=True, lift=top,
                   place=(("head", (float(head[0]), float("nan"), float(head[2]))),), exact=True)
