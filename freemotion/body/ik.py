@@ -9,13 +9,16 @@ All positions are in the MuJoCo world frame, metres.
 
 Steps are smallest in each hinge's share of its range, not in radians: a knee's ±5° varus or
 ±20° twist costs as much to use as its 155° of flexion would over the same share, so a chain
-bends where a body bends. Where a descent still moves a small-range hinge, or a retry or a
-restart found the answer from another start, a relax pass follows (:meth:`PositionIK._relax`):
+bends where a body bends. Where a descent still moves a small-range hinge, a retry or a
+restart found the answer from another start, or the target is out of reach, a relax pass
+follows (:meth:`PositionIK._relax`):
 a target out of reach is approached by the large-range hinges with the small ones at 0; a
 reachable one is reached by the large-range hinges alone where they can, else the small ones
 are used where the gain is worth the change (:data:`RELAX_WEIGHT`). A knee asked for a point
 beside its flexion's circle ends short of it, reported, rather than twisted; a restart's random
-twist does not stay.
+twist does not stay. A descent gives up once its pace cannot bring it within tolerance in the
+iterations it has left (:data:`STALL_WINDOW`), so an out-of-reach target costs tens of
+iterations, not hundreds.
 """
 
 from __future__ import annotations
@@ -32,6 +35,13 @@ from freemotion.body.skeleton import SKELETON
 
 #: Stop when every end point is this close to its target (metres).
 POSITION_TOLERANCE = 1e-4
+#: A range-scaled descent towards the targets stops once, at the pace of its last
+#: STALL_WINDOW iterations (metres of distance gained per iteration), the iterations it has
+#: left cannot bring it within POSITION_TOLERANCE: a target out of reach is met within a tenth
+#: of a millimetre of its closest point in 5–10 iterations, and the next hundred gain
+#: micrometres. (The pose commands' plain-radian solve keeps every iteration: recorded
+#: sessions replay against its answers.)
+STALL_WINDOW = 5
 #: Largest change of one hinge per iteration (radians), for robustness far from the solution.
 MAX_STEP = 0.35
 #: Restarts when a descent ends short of a target, for chains of at most this many hinges.
@@ -194,9 +204,15 @@ class PositionIK:
         total = total_of(q, cost)
         lam = 1e-2
         it = 0
+        distances = [np.sqrt(cost)]  # per iteration, for the stall rule
         for it in range(1, max_iterations + 1):  # noqa: B007 - the count is returned
-            if anchor is None and np.sqrt(np.max(np.sum(err ** 2, axis=1))) < POSITION_TOLERANCE:
-                break
+            if anchor is None:
+                if np.sqrt(np.max(np.sum(err ** 2, axis=1))) < POSITION_TOLERANCE:
+                    break
+                if self.range_scaled and len(distances) > STALL_WINDOW:
+                    pace = (distances[-STALL_WINDOW - 1] - distances[-1]) / STALL_WINDOW
+                    if distances[-1] - POSITION_TOLERANCE > pace * (max_iterations - it + 1):
+                        break
             points = data.xpos[pb.bodies].copy()
             axes = data.xaxis[pb.jnt_ids]
             anchors = data.xanchor[pb.jnt_ids]
@@ -239,6 +255,7 @@ class PositionIK:
                 lam *= 4.0
             if not accepted or improvement < 1e-7 * total:
                 break
+            distances.append(np.sqrt(cost))
         self._evaluate(pb, q)
         return q, cost, it
 
@@ -357,8 +374,11 @@ class PositionIK:
                 if np.sqrt(cost) <= POSITION_TOLERANCE:
                     break
         small = small_range(hinges)
-        if self.range_scaled and (restarted or np.any(small & (np.abs(q - q0) > RELAX_MIN))):
-            q, cost, it3 = self._relax(pb, q, cost, q0, small, restarted, max_iterations)
+        # Out of reach, the closest point is traded against the change from the start (q0), as
+        # after a restart: the descents' path says nothing about which closest pose to keep.
+        from_start = restarted or np.sqrt(cost) > REACHED_M
+        if self.range_scaled and (from_start or np.any(small & (np.abs(q - q0) > RELAX_MIN))):
+            q, cost, it3 = self._relax(pb, q, cost, q0, small, from_start, max_iterations)
             it += it3
         work.angles[rows, cols] = q
         pos = self.km.joint_positions(work)

@@ -54,3 +54,25 @@ def test_an_unreachable_foot_target_ends_with_a_straight_untwisted_leg(ik):
     # as close as the leg comes with its knee flexing only, within a millimetre
     assert res.residuals["left_ankle"] == pytest.approx(bare.residuals["left_ankle"], abs=1e-3)
     assert 0.05 < res.residuals["left_ankle"] < 0.07
+
+
+def test_an_out_of_reach_target_is_given_up_in_tens_of_iterations_keeping_the_start_twist(ik):
+    """1 cm beyond the leg's reach from a twisted, bent start: the leg straightens towards the
+    target within a millimetre of the closest point, keeps the hip's twist (the relax pass
+    anchors at the start), and the stall rule ends each descent once it only gains micrometres
+    (without it the descents, retries and restarts ran 326 iterations)."""
+    pose = Pose.standing()
+    hip_row = SKELETON.index["left_hip"] - 1
+    knee_row = SKELETON.index["left_knee"] - 1
+    pose.angles[hip_row, SKELETON.joint("left_hip").hinge_order.index("z")] = np.radians(25.0)
+    pose.angles[knee_row, SKELETON.joint("left_knee").hinge_order.index("y")] = np.radians(30.0)
+    standing = Pose.standing()
+    hip = ik.km.joint_positions(standing)[SKELETON.index["left_hip"]]
+    reach = float(np.linalg.norm(_ankle(ik, standing) - hip))
+    direction = np.array([0.35, 0.05, -1.0]) / np.linalg.norm([0.35, 0.05, -1.0])
+    res = ik.solve(pose, [Target("left_ankle", hip + direction * (reach + 0.01))],
+                   hinges_of(["left_hip", "left_knee"]))
+    assert res.residuals["left_ankle"] == pytest.approx(0.01, abs=1e-3)
+    assert abs(_knee(res.pose)["y"]) < 1.0  # straight, not hyper-extended
+    assert np.degrees(res.pose.joint_angles("left_hip")["z"]) == pytest.approx(25.0, abs=1.0)
+    assert res.iterations < 120
