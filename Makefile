@@ -38,7 +38,7 @@ lint: setup
 	$(PY) -m mypy
 
 test: lint
-	$(PY) -m pytest -q -x -p no:cacheprovider --durations=15 -n auto --maxprocesses 8 --dist loadgroup
+	$(PY) -m pytest -q -x -p no:cacheprovider --durations=15 -n auto --maxprocesses 8 --dist loadgroup --no-loadscope-reorder
 
 bench: setup
 	$(VENV)/bin/freemotion bench commands --json
