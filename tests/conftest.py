@@ -3,6 +3,8 @@ for parallel workers (see tests/README.md)."""
 
 from __future__ import annotations
 
+import os
+
 import pytest
 from hypothesis import HealthCheck, settings
 
@@ -18,6 +20,12 @@ settings.load_profile("suite")
 
 
 def pytest_configure(config: pytest.Config) -> None:
+    if os.environ.get("PYTEST_XDIST_WORKER"):
+        # One worker per core (``make test``): the sampling tracker's rollout threads default to
+        # every core, so each worker would run two on a 2-core machine, beside the other
+        # worker's (measured: 8 % more CPU per tracked clip, same result). A value the user
+        # set is kept.
+        os.environ.setdefault("OMP_NUM_THREADS", "1")
     config.addinivalue_line(
         "markers", "shared(name): needs the project's shared material 'cmu' (../shared/mocap/cmu) "
                    "or 'paper' or 'transcripts'; skipped without it, failed with "
