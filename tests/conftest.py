@@ -8,6 +8,7 @@ import os
 import pytest
 from hypothesis import HealthCheck, settings
 
+from tests.support.groups import ONE_RAY_AT_A_TIME
 from tests.support.shared import require
 
 # Fixed examples in the suite (a failure reproduces on every run and machine); the "fuzz"
@@ -38,21 +39,26 @@ _SHARED_FIXTURE_GROUPS = ("cmu_clips", "cmu_bvh")
 
 
 #: Groups that take minutes on one worker (measured with ``--durations=0``: the README's
-#: commands track the demo walk; the task runs track scenes). ``make test`` passes
+#: commands track the demo walk; the task runs track scenes; the files that start a local
+#: Ray share one group, :data:`~tests.support.groups.ONE_RAY_AT_A_TIME`). ``make test`` passes
 #: ``--no-loadscope-reorder``, so groups go to the workers in collection order: these first,
 #: and the many short groups fill in behind them, so the workers finish together.
-_LONG_GROUPS = ("tests/test_readme.py", "cmu_clips", "tests/tasks/test_run.py",
-                "tests/pipeline/test_motion_bench.py", "tests/batch/test_batch.py")
+_LONG_GROUPS = (ONE_RAY_AT_A_TIME.mark.args[0], "cmu_clips", "tests/tasks/test_run.py",
+                "tests/pipeline/test_motion_bench.py")
 
 
 def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
-    """Group tests for ``--dist loadgroup``: by file (module fixtures are built once), and the
-    users of a slow session fixture together; the long groups first."""
+    """Group tests for ``--dist loadgroup``: by file (module fixtures are built once), the users
+    of a slow session fixture together, and a file's own ``xdist_group`` mark (the files that
+    start a local Ray) kept; the long groups first."""
     groups: dict[str, str] = {}
     for item in items:
         names = getattr(item, "fixturenames", ())
-        group = next((f for f in _SHARED_FIXTURE_GROUPS if f in names), item.nodeid.split("::")[0])
-        item.add_marker(pytest.mark.xdist_group(group))
+        own = item.get_closest_marker("xdist_group")
+        group = own.args[0] if own is not None and own.args else next(
+            (f for f in _SHARED_FIXTURE_GROUPS if f in names), item.nodeid.split("::")[0])
+        if own is None:
+            item.add_marker(pytest.mark.xdist_group(group))
         groups[item.nodeid] = group
     rank = {g: i for i, g in enumerate(_LONG_GROUPS)}
     items.sort(key=lambda it: rank.get(groups[it.nodeid], len(rank)))  # stable: order kept

@@ -16,7 +16,10 @@ from freemotion.cli import app
 from freemotion.motion.bvh import read_bvh
 from freemotion.motion.clip import Clip
 from freemotion.paths import shared_dir
+from tests.support.groups import ONE_RAY_AT_A_TIME
 from tests.support.shared import require
+
+pytestmark = ONE_RAY_AT_A_TIME
 
 REPO = Path(__file__).resolve().parents[1]
 README = (REPO / "README.md").read_text()

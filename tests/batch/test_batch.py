@@ -22,6 +22,9 @@ import pytest
 
 from freemotion.batch.manifest import Manifest, ManifestRow, RunStatus
 from freemotion.batch.run import batch
+from tests.support.groups import ONE_RAY_AT_A_TIME
+
+pytestmark = ONE_RAY_AT_A_TIME
 
 GOOD = {"walk": "a person walks forward", "jump": "a person jumps", "wave": "a person waves",
         "squat": "a person squats"}

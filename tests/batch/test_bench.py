@@ -1,6 +1,9 @@
 """``freemotion bench batch``: one tiny batch on a real embedded Ray, its JSON."""
 
 from tests.support.bench import assert_finite, bench_json
+from tests.support.groups import ONE_RAY_AT_A_TIME
+
+pytestmark = ONE_RAY_AT_A_TIME
 
 
 def test_bench_batch_json():
