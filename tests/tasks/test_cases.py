@@ -201,24 +201,3 @@ def test_the_way_to_an_object_goes_around_it(start):
         assert not box.crosses(a, b, OBJECT_MARGIN * 0.8), (a, b)
     assert not box.crosses(way[-2], way[-1], 0.0)  # the last stretch stays off the object
 
-
-def test_a_walk_that_starts_after_turning_on_the_spot_starts_from_standing():
-    """A waypoint behind the body: it turns on the spot at the pace of a step on the spot, and
-    its first stride is the short first step from standing (a full 0.61 m stride there threw
-    the tracked body down), not a stride at the walking pace."""
-    from freemotion.agents.builtin.catalog import START_REACH
-    from freemotion.agents.builtin.taskplan import STEP_IN_PLACE_S, STEP_M, Walker
-
-    w = Walker()
-    w.walk_to(np.array([1.5, 0.0, -1.5]), 90.0, via=[np.array([0.0, 0.0, -1.5])])
-    lands = w.steps[1::2]
-    feet = [np.array([dict(s.posture.place)[f"{side}_ankle"] for side in ("left", "right")])
-            for s in lands]
-    strides = [float(np.linalg.norm((b - a)[:, [0, 2]], axis=1).max())
-               for a, b in zip(feet[:-1], feet[1:], strict=True)]
-    on_spot = [i for i, s in enumerate(w.steps) if "turns on the spot" in s.general]
-    assert len(on_spot) >= 3
-    assert all(w.steps[i].interval_s == STEP_IN_PLACE_S for i in on_spot)
-    first = next(i for i, d in enumerate(strides) if d > 0.2)  # the first step that advances
-    assert strides[first] <= 1.25 * START_REACH[0] * STEP_M
-    assert lands[first + 1].interval_s == STEP_IN_PLACE_S

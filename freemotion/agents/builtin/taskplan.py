@@ -416,18 +416,13 @@ class Walker:
         return p
 
     def _walking_step(self, heading: float, advance: float, first: bool) -> None:
-        """One footstep ``advance`` m along ``heading``; the ``first`` from standing leans into
-        the walk, and a step that does not advance turns on the spot, both at the pace of a
-        step on the spot."""
+        """One footstep ``advance`` m along ``heading`` (the first leans into the walk)."""
         self.path = self.path + advance * forward_of(heading)
         side = self.next_side
         lean = 0.5 * LEG_M * math.sin(math.radians(START_LEAN_DEG)) if first else 0.0
-        text = (f"The humanoid walks toward the target; the {side} foot steps forward"
-                if advance > 0 else
-                f"The humanoid turns on the spot toward the target; the {side} foot steps "
-                "around")
-        self.step(side, self.foot_spot(side, self.path, heading), heading, text,
-                  dt=STEP_IN_PLACE_S if first or advance <= 0 else WALK_STEP_S, lean_m=lean)
+        self.step(side, self.foot_spot(side, self.path, heading), heading,
+                  f"The humanoid walks toward the target; the {side} foot steps forward",
+                  dt=STEP_IN_PLACE_S if first else WALK_STEP_S, lean_m=lean)
 
     def walk_to(self, goal: np.ndarray, final_heading: float,
                 via: tuple[np.ndarray, ...] | list[np.ndarray] = ()) -> None:
@@ -436,18 +431,15 @@ class Walker:
 
         Footsteps are :data:`STEP_M` apart along the path (less while turning by more than
         :data:`TURN_WALKING_DEG`), at the catalogue walk's cadence, shorter over the first
-        two steps from standing (the walk's start, and again after a turn on the spot;
-        leaning into the first) and the last two; at the goal the feet step
+        two steps (leaning into the first) and the last two; at the goal the feet step
         around it by up to :data:`TURN_IN_PLACE_DEG` each until the heading is reached, then
         close."""
         goal = np.array([goal[0], 0.0, goal[2]])
         targets = [np.array([v[0], 0.0, v[2]], dtype=float) for v in via]
         ending = (1.0, *END_REACH)  # the reach of the last full step and of the braking ones
         tail: list[float] = []
-        # Advancing steps since the body last stood still: a walk that starts after turning on
-        # the spot starts from standing (a full stride there threw the tracked body down).
-        started = 0
-        for _ in range(60):
+        first = True
+        for n in range(60):
             while targets and float(np.hypot(*(targets[0] - self.path)[[0, 2]])) < WAYPOINT_M:
                 targets.pop(0)  # a waypoint is passed, not stood on
             toward = targets[0] if targets else goal
@@ -456,7 +448,7 @@ class Walker:
                 break
             turn = wrap(heading_of(toward - self.path) - self.heading)
             h = wrap(self.heading + float(np.clip(turn, -TURN_WALKING_DEG, TURN_WALKING_DEG)))
-            reach = START_REACH[started] if started < len(START_REACH) else 1.0
+            reach = START_REACH[n] if n < len(START_REACH) else 1.0
             sharp = abs(turn) > TURN_WALKING_DEG
             if targets:
                 # a sharp turn toward a waypoint is made on the spot, not around it
@@ -468,8 +460,8 @@ class Walker:
                 advance = min(tail.pop(0) if tail else STEP_M * reach, dist)
                 if sharp:  # near the goal a turning walk would circle it: turn on the spot
                     advance = 0.0 if dist < 2 * STEP_M else min(0.25, advance)
-            self._walking_step(h, advance, first=started == 0 and advance > 0)
-            started = started + 1 if advance > 0 else 0
+            self._walking_step(h, advance, first)
+            first = False
         self.path = goal
         turn = wrap(final_heading - self.heading)
         if abs(turn) >= 5:
