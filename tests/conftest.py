@@ -51,7 +51,6 @@ def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
     """Group tests for ``--dist loadgroup``: by file (module fixtures are built once), the users
     of a slow session fixture together, and a file's own ``xdist_group`` mark (the files that
     start a local Ray) kept; the long groups first."""
-    groups: dict[str, str] = {}
     for item in items:
         names = getattr(item, "fixturenames", ())
         own = item.get_closest_marker("xdist_group")
@@ -59,9 +58,13 @@ def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
             (f for f in _SHARED_FIXTURE_GROUPS if f in names), item.nodeid.split("::")[0])
         if own is None:
             item.add_marker(pytest.mark.xdist_group(group))
-        groups[item.nodeid] = group
     rank = {g: i for i, g in enumerate(_LONG_GROUPS)}
-    items.sort(key=lambda it: rank.get(groups[it.nodeid], len(rank)))  # stable: order kept
+    items.sort(key=lambda it: rank.get(_group(it), len(rank)))  # stable: order kept
+
+
+def _group(item: pytest.Item) -> str:
+    mark = item.get_closest_marker("xdist_group")
+    return str(mark.args[0]) if mark is not None and mark.args else ""
 
 
 def pytest_runtest_setup(item: pytest.Item) -> None:

@@ -24,6 +24,7 @@ iterations, not hundreds.
 from __future__ import annotations
 
 import dataclasses
+from collections import deque
 from dataclasses import dataclass, field
 
 import mujoco
@@ -204,13 +205,13 @@ class PositionIK:
         total = total_of(q, cost)
         lam = 1e-2
         it = 0
-        distances = [np.sqrt(cost)]  # per iteration, for the stall rule
+        distances = deque([np.sqrt(cost)], maxlen=STALL_WINDOW + 1)  # the stall rule's window
         for it in range(1, max_iterations + 1):  # noqa: B007 - the count is returned
             if anchor is None:
                 if np.sqrt(np.max(np.sum(err ** 2, axis=1))) < POSITION_TOLERANCE:
                     break
-                if self.range_scaled and len(distances) > STALL_WINDOW:
-                    pace = (distances[-STALL_WINDOW - 1] - distances[-1]) / STALL_WINDOW
+                if self.range_scaled and len(distances) == distances.maxlen:
+                    pace = (distances[0] - distances[-1]) / STALL_WINDOW
                     if distances[-1] - POSITION_TOLERANCE > pace * (max_iterations - it + 1):
                         break
             points = data.xpos[pb.bodies].copy()
