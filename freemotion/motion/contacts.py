@@ -5,7 +5,8 @@ Between keyframes an interpolated foot drifts (skating) and dips (penetration).
 repairs a clip in four passes, all in the MuJoCo world frame (Z up, metres):
 
 1. **Detect** the contacts of each end effector (:data:`EFFECTORS`: the feet and the hands).
-   Its clearance is the lowest point of its geometry above the surface under it. A keyframe
+   Its clearance is the lowest point of its geometry above the surface under it (a capsule's
+   also along its axis: a thigh sloping over a seat's edge). A keyframe
    holds the effector *down* when that clearance is below :data:`PLANT_CLEARANCE_M`; two
    consecutive keyframes that hold it down at (nearly) the same place, less than
    :data:`PLANT_SLIDE_M` apart, plant it for the whole interval between them. Frames where it
@@ -54,6 +55,7 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
+import mujoco
 import numpy as np
 from scipy.spatial.transform import Rotation
 
@@ -93,6 +95,10 @@ SURFACE_DEPTH_M = 0.12
 #: up 25° at most (a heel strike); its lying body's 88°. (A foot pointing its toes down as it
 #: steps down onto a lower stone is planted, and flattened, as before.)
 TOES_UP_MAX_DEG = 45.0
+#: Points along a capsule's axis (its ends excluded: its lowest point covers them) under
+#: which its clearance is tested too (:meth:`_Geometry.clearance`).
+CAPSULE_SAMPLES = 15
+AXIS_SHARES = np.linspace(-1.0, 1.0, CAPSULE_SAMPLES + 2)[1:-1]
 #: Deficits (under the surface, or a planted limb short of its target) smaller than this are
 #: left alone: IK tolerance, not a defect (m).
 CLEAR_TOL_M = 0.001
@@ -215,6 +221,8 @@ class _Geometry:
         names = [body_of.get(int(m.geom_bodyid[g]), "") for g in self.geoms]
         self.of_effector = {e.joint: np.array([n in e.bodies for n in names]) for e in EFFECTORS}
         self.seat = np.array([n in SEAT_BODIES for n in names])
+        capsule = int(mujoco.mjtGeom.mjGEOM_CAPSULE)
+        self.capsules = np.flatnonzero(m.geom_type[self.geoms] == capsule)
         self.km = km
 
     def lowest(self, pose: Pose) -> tuple[np.ndarray, np.ndarray]:
@@ -226,10 +234,28 @@ class _Geometry:
 
     def clearance(self, pose: Pose, surface: Surface) -> np.ndarray:
         """(G,) height of each geom's lowest point above the surface under it (m); +inf where
-        it is more than :data:`SURFACE_DEPTH_M` below (beside or under a taller object)."""
+        it is more than :data:`SURFACE_DEPTH_M` below (beside or under a taller object).
+
+        A capsule is also tested above :data:`CAPSULE_SAMPLES` points of its axis, by the
+        lower edge of its side there (``r / cos(slope)`` under the axis): its lowest point can
+        lie beside an object that its middle cuts (a thigh sloping down over a bed's edge, the
+        knee beyond the edge)."""
         z, xy = self.lowest(pose)
         c = z - surface(xy)
-        return np.where(c < -SURFACE_DEPTH_M, np.inf, c)
+        c = np.where(c < -SURFACE_DEPTH_M, np.inf, c)
+        if self.capsules.size:
+            m, d = self.km.model, self.km.data
+            g = self.geoms[self.capsules]
+            axis = d.geom_xmat[g].reshape(-1, 3, 3)[:, :, 2]  # (C, 3) world
+            pts = (d.geom_xpos[g][:, None, :] + (m.geom_size[g, 1][:, None, None]
+                                                 * AXIS_SHARES[None, :, None]) * axis[:, None, :])
+            level = np.maximum(np.hypot(axis[:, 0], axis[:, 1]), 1e-6)
+            edge = np.maximum(pts[..., 2] - (m.geom_size[g, 0] / level)[:, None],
+                              z[self.capsules][:, None])  # (C, S), never under the lowest point
+            cs = edge - surface(pts[..., :2].reshape(-1, 2)).reshape(edge.shape)
+            cs = np.where(cs < -SURFACE_DEPTH_M, np.inf, cs).min(axis=1)
+            c[self.capsules] = np.minimum(c[self.capsules], cs)
+        return c
 
 
 def airborne_keyframes(poses: Sequence[Pose], surface: Surface | None = None,

@@ -98,9 +98,17 @@ THIGH_RADIUS = SKELETON.joints[SKELETON.index["left_hip"]].segments[0].radius
 SEAT_CLEARANCE = HIP_DROP + THIGH_RADIUS
 #: Thigh (hip to knee) and shin (knee to ankle) lengths (m; the rest pose of freemotion.body).
 THIGH_M, SHANK_M = 0.363, 0.415
-#: Reaching: stand this far from the object, the right shoulder in line with it (m).
+#: Reaching: stand this far from the object, the right shoulder in line with it (m) …
 REACH_STAND = 0.36
 SHOULDER_SIDE = 0.17
+#: … and at least this far (m) from the table's edge (the body's front at a table top's
+#: height, the pelvis and the thighs, is 0.11 m ahead of the ankles' centre): standing
+#: REACH_STAND from a ball 0.37 m in from the edge put the thighs 17 cm into the table top.
+REACH_EDGE_CLEAR = 0.14
+#: The torso leans forward (deg, about the spine joint) until the shoulder is within this
+#: share of the arm's length of the target, at most :data:`REACH_LEAN_MAX`.
+REACH_ARM_SHARE = 0.95
+REACH_LEAN_MAX = 45.0
 #: Lying: head to pelvis along the body (m); sit this far in from the bed's side edge; the
 #: pillow is taken to lie this far in from the bed's head end (m).
 HEAD_TO_PELVIS = 0.58
@@ -141,6 +149,15 @@ _FINGERS = SKELETON.joints[SKELETON.index["right_fingers"]].segments[0]
 FINGERS_UP = float(np.linalg.norm(SKELETON.landmark_agent(SKELETON.bone_end("right_fingers"))
                                   - SKELETON.landmark_agent("right_fingers"))
                    - _FINGERS.inset + _FINGERS.radius)
+#: Standing upright (agent frame, m): the spine joint's height (where the torso leans), the
+#: right shoulder above it, and the arm from the shoulder to the fingers' joint.
+_SPINE_Y = PELVIS_Y + float(SKELETON.landmark_agent("spine")[1]
+                            - SKELETON.landmark_agent("pelvis")[1])
+_SHOULDER_OVER_SPINE = float(SKELETON.landmark_agent("right_shoulder")[1]
+                             - SKELETON.landmark_agent("spine")[1])
+_SHOULDER_Y = _SPINE_Y + _SHOULDER_OVER_SPINE
+_ARM_M = float(np.linalg.norm(SKELETON.landmark_agent("right_fingers")
+                              - SKELETON.landmark_agent("right_shoulder")))
 #: The way to an object (:func:`route`) keeps this much free space (m) around its
 #: :class:`Footprint` until the last stretch in to the stand point; an object whose size the
 #: text does not give is taken as a square of half side :data:`OBJECT_RADIUS` (m).
@@ -556,14 +573,16 @@ def _reach(hint: TaskHint, w: Walker) -> None:
     point = np.array(hint.point)
     away = _flat(hint.approach if hint.approach is not None else w.centre() - point)
     h = heading_of(-away)
-    stand = point + REACH_STAND * away + SHOULDER_SIDE * left_of(h)
     # the table from its edge nearest the object back by a square's side
     edge = hint.table_in if hint.table_in is not None else OBJECT_RADIUS
+    distance = max(REACH_STAND, edge + REACH_EDGE_CLEAR)
+    stand = point + distance * away + SHOULDER_SIDE * left_of(h)
     table = Footprint(point + (edge - OBJECT_RADIUS) * away, away, (OBJECT_RADIUS,) * 2)
     way = route(w.path, stand, away, table)
     w.walk_to(stand, h, via=way[:-1])
-    lean = float(np.clip((1.2 - point[1]) * 60.0, 0.0, 35.0))
-    shoulder = w.centre() + np.array([0.0, 1.39, 0.0]) - SHOULDER_SIDE * left_of(h)
+    lean = max(float(np.clip((1.2 - point[1]) * 60.0, 0.0, 35.0)),
+               reach_lean(distance, float(point[1])))
+    shoulder = w.centre() + np.array([0.0, _SHOULDER_Y, 0.0]) - SHOULDER_SIDE * left_of(h)
     halfway = (shoulder + point) / 2 + np.array([0.0, 0.05, 0.0]) - 0.1 * forward_of(h)
     feet = (("left_ankle", tuple(w.feet["left"])), ("right_ankle", tuple(w.feet["right"])))
     w.steps.append(Step(Posture({"sh_r": 60, "elb_r": 40, "spine": lean * 0.5, "knee_l": 5,
@@ -578,6 +597,19 @@ def _reach(hint: TaskHint, w: Walker) -> None:
                                  "knee_l": 8, "knee_r": 8, "hip_l": 8, "hip_r": 8},
                                 anchor="left", place=feet + (("right_fingers", tuple(point)),)),
                         0.5, "The right fingers stay on the target"))
+
+
+def reach_lean(forward: float, height: float) -> float:
+    """The smallest forward lean of the torso (deg, in whole degrees, at most
+    :data:`REACH_LEAN_MAX`) that brings the right shoulder of a body standing upright within
+    :data:`REACH_ARM_SHARE` of the arm's length of a point ``forward`` m ahead of the shoulder
+    (horizontally) and ``height`` m above the ground (agent frame, y up)."""
+    for deg in range(int(REACH_LEAN_MAX) + 1):
+        a = math.radians(deg)
+        fwd, up = _SHOULDER_OVER_SPINE * math.sin(a), _SPINE_Y + _SHOULDER_OVER_SPINE * math.cos(a)
+        if math.hypot(forward - fwd, up - height) <= REACH_ARM_SHARE * _ARM_M:
+            return float(deg)
+    return REACH_LEAN_MAX
 
 
 def _scoot(w: Walker, sitting: Posture, pelvis: np.ndarray, facing: np.ndarray,
