@@ -35,14 +35,15 @@ def _data(tmp_path, tasks, labels):
 
 
 def test_label_predictability_finds_a_function_of_the_state_and_not_noise(tmp_path, tasks):
-    # Labels that are a function of the pelvis height are mostly explained …
+    # Labels that are a function of the pelvis height are mostly explained (0.82 after 200
+    # steps, 0.91 after 400; pure noise -0.71 and -0.82) …
     f = lambda s, n: np.repeat(5.0 * (s[:, :1, 2] - s[:, 0, 2].mean()), 69, axis=1)  # noqa: E731
-    res = label_predictability(_data(tmp_path, tasks, f), steps=400)
+    res = label_predictability(_data(tmp_path, tasks, f), steps=200)
     assert res["labels"] == tasks[0].num_frames - 1 and res["explained_fraction"] > 0.5
     # … pure noise is not.
     rng = np.random.default_rng(0)
     g = lambda s, n: rng.normal(0.0, 0.02, (n, 69)).astype(np.float32)  # noqa: E731
-    res = label_predictability(_data(tmp_path, tasks, g), steps=400)
+    res = label_predictability(_data(tmp_path, tasks, g), steps=200)
     assert res["explained_fraction"] < 0.2
 
 
