@@ -223,6 +223,8 @@ class _Geometry:
         self.seat = np.array([n in SEAT_BODIES for n in names])
         capsule = int(mujoco.mjtGeom.mjGEOM_CAPSULE)
         self.capsules = np.flatnonzero(m.geom_type[self.geoms] == capsule)
+        size = m.geom_size[self.geoms[self.capsules]]
+        self.capsule_radius, self.capsule_half = size[:, 0], size[:, 1]
         self.km = km
 
     def lowest(self, pose: Pose) -> tuple[np.ndarray, np.ndarray]:
@@ -244,13 +246,13 @@ class _Geometry:
         c = z - surface(xy)
         c = np.where(c < -SURFACE_DEPTH_M, np.inf, c)
         if self.capsules.size:
-            m, d = self.km.model, self.km.data
+            d = self.km.data
             g = self.geoms[self.capsules]
             axis = d.geom_xmat[g].reshape(-1, 3, 3)[:, :, 2]  # (C, 3) world
-            pts = (d.geom_xpos[g][:, None, :] + (m.geom_size[g, 1][:, None, None]
+            pts = (d.geom_xpos[g][:, None, :] + (self.capsule_half[:, None, None]
                                                  * AXIS_SHARES[None, :, None]) * axis[:, None, :])
             level = np.maximum(np.hypot(axis[:, 0], axis[:, 1]), 1e-6)
-            edge = np.maximum(pts[..., 2] - (m.geom_size[g, 0] / level)[:, None],
+            edge = np.maximum(pts[..., 2] - (self.capsule_radius / level)[:, None],
                               z[self.capsules][:, None])  # (C, S), never under the lowest point
             cs = edge - surface(pts[..., :2].reshape(-1, 2)).reshape(edge.shape)
             cs = np.where(cs < -SURFACE_DEPTH_M, np.inf, cs).min(axis=1)
