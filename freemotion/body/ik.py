@@ -74,10 +74,13 @@ REACHED_M = 1e-3
 
 @dataclass(frozen=True)
 class Target:
-    """Drive the origin of ``joint`` (its body frame) to ``position`` (MuJoCo world, metres)."""
+    """Drive a point of ``joint``'s body to ``position`` (MuJoCo world, metres): its origin,
+    or the point ``offset`` (metres, in the body's own frame) from it (a fingertip, not the
+    fingers' joint)."""
 
     joint: str
     position: np.ndarray
+    offset: np.ndarray | None = None
 
 
 @dataclass
@@ -135,7 +138,13 @@ class _Problem:
     scale: np.ndarray
     bodies: list[int]
     goal: np.ndarray
+    offsets: np.ndarray  # (targets, 3) each target point in its body's frame (m)
     min_damping: float = 1e-6
+
+    def points(self, data: mujoco.MjData) -> np.ndarray:
+        """(targets, 3) the target points where ``data`` has them (MuJoCo world, m)."""
+        rot = data.xmat[self.bodies].reshape(-1, 3, 3)
+        return data.xpos[self.bodies] + np.einsum("tij,tj->ti", rot, self.offsets)
 
 
 class PositionIK:
@@ -181,7 +190,7 @@ class PositionIK:
         pb.work.angles[pb.rows, pb.cols] = q
         self.km.layout.pose_to_qpos(pb.work, self.km.data.qpos)
         mujoco.mj_kinematics(self.km.model, self.km.data)
-        err = pb.goal - self.km.data.xpos[pb.bodies]
+        err = pb.goal - pb.points(self.km.data)
         return err, float(np.sum(err ** 2))
 
     def _descend(self, pb: _Problem, q: np.ndarray, max_iterations: int,
@@ -214,7 +223,7 @@ class PositionIK:
                     pace = (distances[0] - distances[-1]) / STALL_WINDOW
                     if distances[-1] - POSITION_TOLERANCE > pace * (max_iterations - it + 1):
                         break
-            points = data.xpos[pb.bodies].copy()
+            points = pb.points(data)
             axes = data.xaxis[pb.jnt_ids]
             anchors = data.xanchor[pb.jnt_ids]
             jac = _cross(axes[None, :, :], points[:, None, :] - anchors[None, :, :])
@@ -342,6 +351,8 @@ class PositionIK:
         pb = _Problem(work, rows, cols, lo, hi, self._jnt[rows, cols], scale,
                       [self._body[SKELETON.index[t.joint]] for t in targets],
                       np.stack([np.asarray(t.position, dtype=float) for t in targets]),
+                      np.stack([np.zeros(3) if t.offset is None
+                                else np.asarray(t.offset, dtype=float) for t in targets]),
                       RELAX_WEIGHT if self.range_scaled else 1e-6)
         q0 = np.clip(work.angles[rows, cols], lo, hi)
         q, cost, it = self._descend(pb, q0, max_iterations)
@@ -382,9 +393,8 @@ class PositionIK:
             q, cost, it3 = self._relax(pb, q, cost, q0, small, from_start, max_iterations)
             it += it3
         work.angles[rows, cols] = q
-        pos = self.km.joint_positions(work)
-        residuals = {t.joint: float(np.linalg.norm(pos[SKELETON.index[t.joint]] - t.position))
-                     for t in targets}
+        err, _ = self._evaluate(pb, q)
+        residuals = {t.joint: float(np.linalg.norm(e)) for t, e in zip(targets, err, strict=True)}
         moved = np.abs(q - pose.angles[rows, cols]) > 1e-9
         at_limit = ((q <= lo + 1e-9) | (q >= hi - 1e-9)) & moved
         limited = [f"{SKELETON.joints[r + 1].name}.{SKELETON.joints[r + 1].hinge_order[c]}"

@@ -97,6 +97,24 @@ class KinematicModel:
         """World position of a site (a joint or an end site such as ``left_toes_tip``)."""
         return self.data.site(name).xpos.copy()
 
+    def capsule_end(self, joint: str) -> tuple[np.ndarray, float]:
+        """The far end of the capsule on ``joint``'s body (the end away from the joint: a
+        fingertip): its end sphere's centre in the body's own frame (m) and its radius (m).
+        The skin there is one radius beyond the centre."""
+        m = self.model
+        body = self.layout.body_ids[self.skeleton.index[joint]]
+        geoms = colliding_geoms(m)
+        geoms = [g for g in geoms[m.geom_bodyid[geoms] == body]
+                 if m.geom_type[g] == mujoco.mjtGeom.mjGEOM_CAPSULE]
+        if not geoms:
+            raise ValueError(f"the body of joint {joint!r} has no capsule")
+        g = geoms[0]
+        rot = np.zeros(9)
+        mujoco.mju_quat2Mat(rot, m.geom_quat[g])
+        axis = rot.reshape(3, 3)[:, 2] * m.geom_size[g, 1]
+        ends = (m.geom_pos[g] + axis, m.geom_pos[g] - axis)
+        return max(ends, key=lambda e: float(np.linalg.norm(e))).copy(), float(m.geom_size[g, 0])
+
     def lowest_point(self, pose: Pose | None = None) -> float:
         """Lowest world z (metres) over all of the humanoid's geometry, exact for its
         capsules, spheres and boxes."""

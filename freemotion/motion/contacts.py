@@ -44,10 +44,12 @@ repairs a clip in four passes, all in the MuJoCo world frame (Z up, metres):
 4. **Clear the ground**: a foot or hand whose geometry dips under the surface outside a contact
    is raised by IK on its limb; what IK cannot clear is covered by a last root lift.
 
-Surfaces come in as data: ``surface`` maps (N, 2) world x, y to (N,) heights (the pipeline
-passes the scene's; flat ground z = 0 by default), so this module needs no physics. A height
-function cannot tell a body part *in* an object from one beside or under it, so a part more
-than :data:`SURFACE_DEPTH_M` below the surface under it is left alone.
+Surfaces come in as data: ``surface`` maps (N, 3) world points to the (N,) heights of the
+highest solid surface at or under each (the pipeline passes the scene's
+:meth:`~freemotion.physics.scene.Scene.surface_under`; flat ground z = 0 by default), so this
+module needs no physics. A point under a table's top is not on it. Each geom is tested at its
+centre's x, y, which can be over an object its lowest point is beside, so a part more than
+:data:`SURFACE_DEPTH_M` below the surface under it is left alone.
 """
 
 from __future__ import annotations
@@ -66,7 +68,9 @@ from freemotion.body.skeleton import SKELETON
 from freemotion.motion.clip import Clip, shared_kinematics
 from freemotion.motion.splines import hermite_curve
 
-#: (N, 2) world x, y (m) → (N,) surface height (m), MuJoCo frame.
+#: (N, 3) world points (m) → (N,) height (m) of the highest solid surface at or under each,
+#: MuJoCo frame (:meth:`~freemotion.physics.scene.Scene.surface_under`): a table's top counts
+#: for a hand on it or in it, not for a hand under it.
 Surface = Callable[[np.ndarray], np.ndarray]
 
 #: An effector is down at a keyframe when its geometry is this close to the surface (m).
@@ -207,8 +211,8 @@ class ContactReport:
                 "residual_penetration_mm": round(1000.0 * self.residual_penetration_m, 3)}
 
 
-def _flat_ground(xy: np.ndarray) -> np.ndarray:
-    return np.zeros(len(xy))
+def _flat_ground(points: np.ndarray) -> np.ndarray:
+    return np.zeros(len(points))
 
 
 class _Geometry:
@@ -243,7 +247,7 @@ class _Geometry:
         lie beside an object that its middle cuts (a thigh sloping down over a bed's edge, the
         knee beyond the edge)."""
         z, xy = self.lowest(pose)
-        c = z - surface(xy)
+        c = z - surface(np.column_stack([xy, z]))
         c = np.where(c < -SURFACE_DEPTH_M, np.inf, c)
         if self.capsules.size:
             d = self.km.data
@@ -254,7 +258,8 @@ class _Geometry:
             level = np.maximum(np.hypot(axis[:, 0], axis[:, 1]), 1e-6)
             edge = np.maximum(pts[..., 2] - (self.capsule_radius / level)[:, None],
                               z[self.capsules][:, None])  # (C, S), never under the lowest point
-            cs = edge - surface(pts[..., :2].reshape(-1, 2)).reshape(edge.shape)
+            cs = edge - surface(np.concatenate([pts[..., :2], edge[..., None]], axis=-1)
+                                .reshape(-1, 3)).reshape(edge.shape)
             cs = np.where(cs < -SURFACE_DEPTH_M, np.inf, cs).min(axis=1)
             c[self.capsules] = np.minimum(c[self.capsules], cs)
         return c
@@ -572,7 +577,7 @@ def _plan(eff: Effector, poses: list[Pose], raw: np.ndarray, planted: np.ndarray
         rot = _flat_rotation(km.body_rotations(poses[at])[ji]) if eff.flat else None
         point = raw[at].copy()
         if eff.flat:
-            point[2] = float(surface(point[None, :2])[0]) + rest
+            point[2] = float(surface(point[None])[0]) + rest
         report.spans.append(ContactSpan(eff.joint, int(s), int(e),
                                         (float(point[0]), float(point[1]), float(point[2]))))
         # A side next to a flight phase eases as fast as the height (no long ramp cut
@@ -654,7 +659,7 @@ def _seat(poses: list[Pose], keys: Sequence[int], fps: float, geo: _Geometry,
                 poses[f].root_pos = (1.0 - wf) * root[f] + wf * want
         at = root[s]
         report.seated.append(ContactSpan("pelvis", int(s), int(e), (
-            float(at[0]), float(at[1]), float(surface(at[None, :2])[0]))))
+            float(at[0]), float(at[1]), float(surface(at[None])[0]))))
 
 
 @dataclass(frozen=True)

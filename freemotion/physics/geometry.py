@@ -48,10 +48,13 @@ class Primitive:
         """Highest z of the primitive (m)."""
         return float(self.pos[2] + (self.size[0] if self.kind == "sphere" else self.size[-1]))
 
-    def height(self, xy: np.ndarray) -> np.ndarray:
-        """(N,) top-surface height above each (x, y) in ``xy`` (N, 2), ``-inf`` off the shape."""
+    def height(self, xy: np.ndarray, z: np.ndarray | None = None) -> np.ndarray:
+        """(N,) top-surface height above each (x, y) in ``xy`` (N, 2), ``-inf`` off the shape;
+        with ``z`` (N,) also ``-inf`` where that height is under the shape's underside (a hand
+        under a table's top is not on it)."""
         d = np.asarray(xy, dtype=float) - np.asarray(self.pos[:2])
         out = np.full(len(d), -np.inf)
+        under = np.full(len(d), float(self.pos[2] - self.size[-1]))
         if self.kind == "box":
             c, s = np.cos(self.yaw), np.sin(self.yaw)
             u = d[:, 0] * c + d[:, 1] * s
@@ -64,6 +67,9 @@ class Primitive:
             r2 = self.size[0] ** 2 - (d ** 2).sum(axis=1)
             inside = r2 >= 0
             out[inside] = self.pos[2] + np.sqrt(r2[inside])
+            under[inside] = self.pos[2] - np.sqrt(r2[inside])
+        if z is not None:
+            out[np.asarray(z, dtype=float) < under] = -np.inf
         return out
 
 
@@ -154,15 +160,17 @@ class SceneGeometry:
             parts = parts + self.heightfield.mjcf()
         return parts + ModelParts(worldbody_xml="".join(p.geom_xml() for p in self.primitives))
 
-    def height(self, xy: np.ndarray) -> np.ndarray:
+    def height(self, xy: np.ndarray, z: np.ndarray | None = None) -> np.ndarray:
         """(N,) highest solid surface below each (x, y) (m): the floor, the height field and the
-        tops of all primitives; where there is nothing (a pit), ``kill_z``."""
+        tops of all primitives; where there is nothing (a pit), ``kill_z``. With ``z`` (N,), the
+        highest surface at or under each point (x, y, z): a primitive the point is under (a
+        table top over a hand) does not count."""
         xy = np.atleast_2d(np.asarray(xy, dtype=float))
         out = np.full(len(xy), self.kill_z if self.floor_z is None else self.floor_z)
         if self.heightfield is not None:
             out = np.maximum(out, self.heightfield.height(xy))
         for p in self.primitives:
-            out = np.maximum(out, p.height(xy))
+            out = np.maximum(out, p.height(xy, z))
         return out
 
 

@@ -250,6 +250,13 @@ class Scene:
         """(N,) ground height under each (x, y) (m); see :meth:`SceneGeometry.height`."""
         return self.geometry.height(xy)
 
+    def surface_under(self, points: np.ndarray) -> np.ndarray:
+        """(N,) height (m) of the highest solid surface at or under each world point (N, 3):
+        what a body part there stands or rests on, or is in (the contact clean-up's
+        :data:`~freemotion.motion.contacts.Surface`)."""
+        points = np.atleast_2d(np.asarray(points, dtype=float))
+        return self.geometry.height(points[:, :2], points[:, 2])
+
     def fell_off(self, state: BodyState | np.ndarray) -> bool:
         """Whether the character has left the scene's support: any body below the kill plane, or
         (stepping stones) the pelvis below the top of the stone nearest to it by more than

@@ -170,7 +170,7 @@ def interpolate(ctx: StageContext, run: KeyframeRun, fps: float = 20.0,
     folder = ctx.folder
     previous = ctx.previous.motion_filling if ctx.previous is not None else None
     ctx.report.motion_filling = filling
-    surface = scene.height if scene is not None else None
+    surface = scene.surface_under if scene is not None else None
     with _stage(ctx, "interpolation") as stage:
         if len(run.keyframes) < 2:
             raise PipelineError("the designer produced no keyframe after the start pose; "

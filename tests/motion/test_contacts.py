@@ -126,8 +126,8 @@ def test_a_raised_surface_is_cleared_by_bending_the_legs():
     stand = interpolate_keyframes([Pose.standing(), Pose.standing()], [0.5])
     step = 0.04  # the ground under the body is 4 cm higher than the clip thinks
 
-    def surface(xy: np.ndarray) -> np.ndarray:
-        return np.full(len(xy), step)
+    def surface(points: np.ndarray) -> np.ndarray:
+        return np.full(len(points), step)
 
     clean, report = clean_contacts(stand, surface)
     assert report.residual_penetration_m <= CLEAR_TOL_M
@@ -146,8 +146,8 @@ def test_a_hand_resting_on_a_surface_is_planted_and_kept():
     lowest = lowest_geom_point(km.model, km.data,
                                np.flatnonzero(np.isin(km.model.geom_bodyid, bodies)))
 
-    def surface(xy: np.ndarray) -> np.ndarray:
-        near = np.linalg.norm(xy - hand[:2], axis=1) < 0.15
+    def surface(points: np.ndarray) -> np.ndarray:
+        near = np.linalg.norm(points[:, :2] - hand[:2], axis=1) < 0.15
         return np.where(near, lowest - 0.002, 0.0)
 
     assert detect_contacts(stand, surface)["right_wrist"].all()
@@ -188,7 +188,7 @@ def test_a_seated_pelvis_does_not_slide_or_bob_on_its_seat(task):
     scene = Scene.from_dict(case.scene)
     _, _, steps, poses = BuiltinPlanner()._plan(case.instruction, 0, 1.0, case.task)
     raw = interpolate_keyframes([Pose.standing(), *poses], [s.interval_s for s in steps])
-    clean, report = clean_contacts(raw, scene.height)
+    clean, report = clean_contacts(raw, scene.surface_under)
     assert report.seated and report.to_dict()["seated"]
     keys = np.asarray(raw.meta["keyframe_frames"])
     for span in report.seated:

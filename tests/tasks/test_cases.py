@@ -126,7 +126,7 @@ def test_stepping_cases_follow_the_settings_and_the_builtin_steps_on_every_stone
         keyframes = [Pose.standing(), *poses]
         filled = clean_contacts(interpolate_keyframes(
             keyframes, [st.interval_s for st in steps],
-            airborne=airborne_keyframes(keyframes, scene.height)), scene.height)[0]
+            airborne=airborne_keyframes(keyframes, scene.surface_under)), scene.surface_under)[0]
         assert stepping_metrics(filled, scene)["success"], key
         # the first step onto a stone is no longer than the others: the feet first step up to
         # the platform's edge (from its centre stone 1 is d + 0.35 m away)

@@ -57,7 +57,7 @@ def test_the_planned_lie_rests_on_the_bed_and_stays_there_in_the_simulation():
     sim = Simulation(scene)
     _, _, steps, poses = BuiltinPlanner()._plan(case.instruction, 0, 1.0, case.task)
     clip = interpolate_keyframes([Pose.standing(), *poses], [s.interval_s for s in steps])
-    clean, _ = clean_contacts(clip, scene.height)
+    clean, _ = clean_contacts(clip, scene.surface_under)
     frames = clip.meta["keyframe_frames"]
     for text, parts in RESTING.items():
         k = next(i for i, s in enumerate(steps) if text in s.general) + 1

@@ -42,7 +42,7 @@ def _planned(case) -> tuple[Clip, list[str]]:
     scene = Scene.from_dict(case.scene)
     _, _, steps, poses = BuiltinPlanner()._plan(case.instruction, 0, 1.0, case.task)
     clip = interpolate_keyframes([Pose.standing(), *poses], [s.interval_s for s in steps])
-    clean, _ = clean_contacts(clip, scene.height)
+    clean, _ = clean_contacts(clip, scene.surface_under)
     return clean, [s.general for s in steps]
 
 

@@ -23,7 +23,7 @@ def test_the_planned_seated_pose_rests_on_a_generated_chair_for_2_s():
     scene = Scene.from_dict(case.scene)
     _, _, steps, poses = BuiltinPlanner()._plan(case.instruction, 0, 1.0, case.task)
     clip = interpolate_keyframes([Pose.standing(), *poses], [s.interval_s for s in steps])
-    clip, _ = clean_contacts(clip, scene.height)
+    clip, _ = clean_contacts(clip, scene.surface_under)
     last = clip.num_frames - 1
     hold = held_last_frame(clip, HOLD_S)
     seated = PDTracker(stop_on_failure=False).track(hold, scene)

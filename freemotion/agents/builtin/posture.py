@@ -14,8 +14,9 @@ unless ``feet_follow`` is set.
 
 Scene tasks (stepping stones, human-scene contacts) add ``place``: absolute targets in the agent
 frame for named joints. ``pelvis`` or ``head`` moves the whole body there (the pelvis wins when
-both are given); ``left_ankle``/``right_ankle`` and ``right_fingers``/``left_fingers`` are then
-reached by position IK on the limb (hip and knee; shoulder, elbow and wrist), the feet kept level.
+both are given); ``left_ankle``/``right_ankle`` and ``right_fingers``/``left_fingers`` (or a
+fingertip, :data:`TIP_PLACED`) are then reached by position IK on the limb (hip and knee;
+shoulder, elbow and wrist), the feet kept level.
 """
 
 from __future__ import annotations
@@ -40,7 +41,15 @@ LIMB_PLACED: dict[str, tuple[str, ...]] = {
     "right_ankle": ("right_hip", "right_knee"),
     "left_fingers": ("left_shoulder", "left_elbow", "left_wrist"),
     "right_fingers": ("right_shoulder", "right_elbow", "right_wrist"),
+    "left_fingertip": ("left_shoulder", "left_elbow", "left_wrist"),
+    "right_fingertip": ("right_shoulder", "right_elbow", "right_wrist"),
 }
+#: Placed points that are not a joint's origin: a fingertip is the centre of the end sphere of
+#: the fingers' capsule (:meth:`~freemotion.body.kinematics.KinematicModel.capsule_end`), so
+#: a hand touching a point from above is placed one capsule radius over it (the fingers'
+#: joint on the point put the fingers into the object under it).
+TIP_PLACED: dict[str, str] = {"left_fingertip": "left_fingers",
+                              "right_fingertip": "right_fingers"}
 
 #: Posture angles (degrees) and what positive values mean.
 PARAMS: dict[str, str] = {
@@ -211,7 +220,9 @@ class PostureBuilder:
         for joint, chain in LIMB_PLACED.items():
             if joint not in targets:
                 continue
-            result = self.ik.solve(pose, [Target(joint, agent_to_mj(targets[joint]))],
+            body = TIP_PLACED.get(joint, joint)
+            offset = self.km.capsule_end(body)[0] if joint in TIP_PLACED else None
+            result = self.ik.solve(pose, [Target(body, agent_to_mj(targets[joint]), offset)],
                                    hinges_of(chain))
             pose.angles[:] = result.pose.angles
             if joint.endswith("_ankle") and not posture.feet_follow:

@@ -585,17 +585,20 @@ def _reach(hint: TaskHint, w: Walker) -> None:
     shoulder = w.centre() + np.array([0.0, _SHOULDER_Y, 0.0]) - SHOULDER_SIDE * left_of(h)
     halfway = (shoulder + point) / 2 + np.array([0.0, 0.05, 0.0]) - 0.1 * forward_of(h)
     feet = (("left_ankle", tuple(w.feet["left"])), ("right_ankle", tuple(w.feet["right"])))
+    # the fingertip's end sphere rests on the point: the fingers' joint there put the fingers
+    # into the object, and the contact clean-up lifted the whole body off the floor to clear them
+    touch = ("right_fingertip", tuple(point + np.array([0.0, _FINGERS.radius, 0.0])))
     w.steps.append(Step(Posture({"sh_r": 60, "elb_r": 40, "spine": lean * 0.5, "knee_l": 5,
                                  "knee_r": 5}, anchor="left",
                                 place=feet + (("right_fingers", tuple(halfway)),)), 0.7,
                         "The right arm rises toward the object while the torso leans toward it"))
     w.steps.append(Step(Posture({"sh_r": 80, "elb_r": 10, "spine": lean, "sh_l": -10,
                                  "knee_l": 8, "knee_r": 8, "hip_l": 8, "hip_r": 8},
-                                anchor="left", place=feet + (("right_fingers", tuple(point)),)),
+                                anchor="left", place=feet + (touch,)),
                         0.6, "The right fingers touch the target point on the object"))
     w.steps.append(Step(Posture({"sh_r": 80, "elb_r": 10, "spine": lean, "sh_l": -10,
                                  "knee_l": 8, "knee_r": 8, "hip_l": 8, "hip_r": 8},
-                                anchor="left", place=feet + (("right_fingers", tuple(point)),)),
+                                anchor="left", place=feet + (touch,)),
                         0.5, "The right fingers stay on the target"))
 
 
