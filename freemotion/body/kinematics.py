@@ -104,11 +104,11 @@ class KinematicModel:
         m = self.model
         body = self.layout.body_ids[self.skeleton.index[joint]]
         geoms = colliding_geoms(m)
-        geoms = [g for g in geoms[m.geom_bodyid[geoms] == body]
-                 if m.geom_type[g] == mujoco.mjtGeom.mjGEOM_CAPSULE]
-        if not geoms:
+        capsules = [int(g) for g in geoms[m.geom_bodyid[geoms] == body]
+                    if m.geom_type[g] == mujoco.mjtGeom.mjGEOM_CAPSULE]
+        if not capsules:
             raise ValueError(f"the body of joint {joint!r} has no capsule")
-        g = geoms[0]
+        g = capsules[0]
         rot = np.zeros(9)
         mujoco.mju_quat2Mat(rot, m.geom_quat[g])
         axis = rot.reshape(3, 3)[:, 2] * m.geom_size[g, 1]
