@@ -159,10 +159,14 @@ def task_text(task: str, group: list[ObjectSpec], target: np.ndarray) -> str:
     edges = {(1.0, 0.0): hx - ox, (-1.0, 0.0): hx + ox, (0.0, 1.0): hy - oy, (0.0, -1.0): hy + oy}
     normal = min(edges, key=lambda d: edges[d])
     approach = _world_dir(table.yaw, normal)
+    along = td["width"] if normal[0] else td["depth"]
+    across = td["depth"] if normal[0] else td["width"]
+    centre = np.array([table.xy[0], table.xy[1], td["height"]])
     return (head + f"The point is the centre of the top of the {noun} standing on a table "
-            f"{td['height']:.2f} m high, {edges[normal]:.2f} m in from the table's edge. "
-            f"Approach from the direction {_fmt(mj_to_agent(approach))} (that edge) and reach "
-            "with the right hand.")
+            f"{td['height']:.2f} m high, {edges[normal]:.2f} m in from the table's edge. The "
+            f"table top measures {along:.2f} m along that edge by {across:.2f} m across, "
+            f"centred at {_fmt(mj_to_agent(centre))}. Approach from the direction "
+            f"{_fmt(mj_to_agent(approach))} (that edge) and reach with the right hand.")
 
 
 def hsi_cases(task: str, trials: int, *, seed: int = 0) -> list[Case]:

@@ -18,8 +18,9 @@ It answers the two agents' prompts the way a multimodal model would, in their te
 * **animator** prompts: it reads its part, the targets in the part's description and the
   current joint coordinates *from the prompt text* (the first turn, then each feedback), and
   answers one command toward the targets (joint movements down the chain, an end-effector
-  movement when a joint cannot get there, pelvis movement with the planted feet as support
-  points), or "Done" once every target is within :data:`TOLERANCE_M`.
+  movement when a joint cannot get there or a hand is not yet within
+  :data:`HAND_TOLERANCE_M`, pelvis movement with the planted feet as support points), or
+  "Done" once every target is within :data:`TOLERANCE_M`.
 
 With a task text in the designer prompt ("Requirement of the task: …": a contact pair or
 stepping stones) the keyframes come from :mod:`.taskplan` instead: footsteps to the object or
@@ -79,8 +80,14 @@ def _vec3(v: np.ndarray, digits: int) -> tuple[float, float, float]:
 #: Picture side (px) for runs with this planner: it reads the coordinates in the prompts, not
 #: the pictures, so small renders are enough (the tasks and batches use it).
 PICTURE_PX = 96
-#: A target counts as reached within this distance (metres).
+#: A target counts as reached within this distance (metres) …
 TOLERANCE_M = 0.02
+#: … a hand's (the arm's end effector, what reaches and touches) within this one, by an
+#: end-effector movement once the joints are within :data:`TOLERANCE_M`: the fingers' joint
+#: left 2 cm off put the fingertip 1.0–1.1 cm from a reached object. (The feet are placed on
+#: the ground by the contact clean-up.)
+HAND_TOLERANCE_M = 0.005
+HAND_JOINTS = ("_wrist", "_fingers")
 #: Joint movements tried per joint before moving on.
 TRIES_PER_JOINT = 2
 #: An ankle below this height (m) is planted: a support point of the pelvis command, unless
@@ -446,7 +453,8 @@ class BuiltinPlanner(ChatModel):
         rollable = next((c.choices for c in part_commands(part) if c.kind == "joint_roll"), ())
         for i, joint in enumerate(chain):
             error = targets[joint] - current[joint]
-            if np.linalg.norm(error) <= TOLERANCE_M:
+            if np.linalg.norm(error) <= (HAND_TOLERANCE_M if joint.endswith(HAND_JOINTS)
+                                         else TOLERANCE_M):
                 continue
             if i >= 1 and tried.count(joint) >= 1 and not rolled and part != "torso":
                 roll = self._twist(chain[i - 1], joint, current, targets[joint], rollable)
@@ -459,7 +467,8 @@ class BuiltinPlanner(ChatModel):
         for effector in effectors:
             if effector in targets and not used_effector:
                 error = targets[effector] - current[effector]
-                if np.linalg.norm(error) > TOLERANCE_M:
+                tolerance = HAND_TOLERANCE_M if part.endswith("_arm") else TOLERANCE_M
+                if np.linalg.norm(error) > tolerance:
                     return EndEffectorMovement(effector, _vec3(error, 3))
         return None
 

@@ -66,6 +66,11 @@ LEG_M = 0.775
 LEG_REACH = 0.97
 #: Ankle lift above the higher of the two ground heights during a swing (m).
 SWING_LIFT = 0.14
+#: Within this distance (m) of the object walked to (:attr:`Walker.keep_clear`) the arms
+#: swing this share of a walk's swing: a hand swinging 0.19 m ahead of the shoulder cut 3–7 cm
+#: into a table top at hand height (0.75–0.95 m) over the last steps up to it.
+NEAR_OBJECT_M = 0.5
+NEAR_ARM_SWING = 0.25
 #: The foot's centre lies this far ahead of the ankle (m): stones are aimed at with it.
 FOOT_CENTRE_AHEAD = 0.06
 #: Half the foot's length (m): the heel 0.06 m behind the ankle to the toe tip 0.18 m ahead.
@@ -101,10 +106,14 @@ THIGH_M, SHANK_M = 0.363, 0.415
 #: Reaching: stand this far from the object, the right shoulder in line with it (m) …
 REACH_STAND = 0.36
 SHOULDER_SIDE = 0.17
-#: … and at least this far (m) from the table's edge (the body's front at a table top's
-#: height, the pelvis and the thighs, is 0.11 m ahead of the ankles' centre): standing
-#: REACH_STAND from a ball 0.37 m in from the edge put the thighs 17 cm into the table top.
-REACH_EDGE_CLEAR = 0.14
+#: … and this far (m) from the table's edge where the arm reaches the object from there
+#: (:func:`reach_lean`), else nearer, down to the least clearance (the body's front at a
+#: table top's height, the pelvis and the thighs, is 0.11 m ahead of the ankles' centre;
+#: standing REACH_STAND from a ball 0.37 m in from the edge put the thighs 17 cm into the
+#: table top). Over the last steps the swinging thigh and hands come 0.2 m further ahead:
+#: 0.14 m left them 1–5 cm in the tops of ten tables, 0.25 m clear of them.
+REACH_EDGE_CLEAR = 0.25
+REACH_EDGE_CLEAR_MIN = 0.14
 #: The torso leans forward (deg, about the spine joint) until the shoulder is within this
 #: share of the arm's length of the target, at most :data:`REACH_LEAN_MAX`.
 REACH_ARM_SHARE = 0.95
@@ -174,6 +183,8 @@ _FEET = re.compile(r"feet toward the direction " + _VEC, re.IGNORECASE)
 _WIDE = re.compile(r"(\d+(?:\.\d+)?) m wide", re.IGNORECASE)
 _LONG = re.compile(r"(\d+(?:\.\d+)?) m long", re.IGNORECASE)
 _TABLE_IN = re.compile(r"(\d+(?:\.\d+)?) m in from the table's edge", re.IGNORECASE)
+_TABLE_TOP = re.compile(r"table top measures (\d+(?:\.\d+)?) m along that edge by "
+                        r"(\d+(?:\.\d+)?) m across, centred at " + _VEC, re.IGNORECASE)
 _EDGE = re.compile(r"front\s+edge is (\d+(?:\.\d+)?) m in front", re.IGNORECASE)
 _MATTRESS = re.compile(r"mattress top (?:is )?at y = (-?\d+(?:\.\d+)?)", re.IGNORECASE)
 _STONE = re.compile(r"\bstone (\d+) (?:at|is at|:)\s*" + _VEC, re.IGNORECASE)
@@ -195,6 +206,9 @@ class TaskHint:
     length: float | None = None
     front_edge: float | None = None  # the seat's front edge ahead of the seat point (m)
     table_in: float | None = None  # the reach target's distance in from the table's edge (m)
+    #: the table top's size along the approach edge and across it (m), and its centre
+    table_top: tuple[float, float] | None = None
+    table_centre: Vec | None = None
     mattress_y: float | None = None
     stones: tuple[Vec, ...] = ()
     platform: tuple[float, float] | None = None  # the start platform's length, width (m)
@@ -218,7 +232,7 @@ def parse_hint(text: str | None) -> TaskHint:
     contact = _CONTACT.search(text)
     approach, feet = _APPROACH.search(text), _FEET.search(text)
     wide, long, mattress = _WIDE.search(text), _LONG.search(text), _MATTRESS.search(text)
-    edge, table_in = _EDGE.search(text), _TABLE_IN.search(text)
+    edge, table_in, top = _EDGE.search(text), _TABLE_IN.search(text), _TABLE_TOP.search(text)
     stones = sorted((int(m.group(1)), _vec(m.group(2))) for m in _STONE.finditer(text))
     platform = _PLATFORM.search(text)
     return TaskHint(
@@ -230,6 +244,8 @@ def parse_hint(text: str | None) -> TaskHint:
         length=float(long.group(1)) if long else None,
         front_edge=float(edge.group(1)) if edge else None,
         table_in=float(table_in.group(1)) if table_in else None,
+        table_top=(float(top.group(1)), float(top.group(2))) if top else None,
+        table_centre=_vec(top.group(3)) if top else None,
         mattress_y=float(mattress.group(1)) if mattress else None,
         stones=tuple(v for _, v in stones),
         platform=(float(platform.group(1)), float(platform.group(2))) if platform else None)
@@ -376,6 +392,8 @@ class Walker:
         self.tempo = tempo
         self.next_side = "right"
         self.path = np.zeros(3)  # the centre-line point of the latest footstep (agent, y = 0)
+        #: the object walked up to: near it the arms swing less (:data:`NEAR_OBJECT_M`)
+        self.keep_clear: Footprint | None = None
 
     def centre(self) -> np.ndarray:
         """Ground point between the feet, moved to under the pelvis (agent x, 0, z)."""
@@ -405,8 +423,10 @@ class Walker:
         pel = stance * 0.65 + swing * 0.35 + (ANKLE_BACK + lean_m) * forward_of(mid_h)
         pel[1] = pelvis_height(pel, [stance], mid_h)
         places = ((f"{other}_ankle", tuple(stance)), (f"{side}_ankle", tuple(swing)))
+        arms = self._arm_swing(pel)
         lift = Posture({f"hip_{s}": 25, f"knee_{s}": 55, f"hip_{o}": -3, f"knee_{o}": 5,
-                        f"sh_{o}": 15, f"sh_{s}": -12, "elb_l": 15, "elb_r": 15, "spine": 3},
+                        f"sh_{o}": 15 * arms, f"sh_{s}": -12 * arms, "elb_l": 15, "elb_r": 15,
+                        "spine": 3},
                        anchor=None, yaw=self._yaw(mid_h),
                        place=(("pelvis", tuple(pel)),) + places)
         self.steps.append(Step(lift, dt, text or f"The {side} foot lifts and swings toward its "
@@ -416,14 +436,21 @@ class Walker:
         both = [self.feet["left"], self.feet["right"]]
         pel = (both[0] + both[1]) / 2 + ANKLE_BACK * forward_of(heading)
         pel[1] = pelvis_height(pel, both, heading)
+        arms = self._arm_swing(pel)
         land = Posture({f"hip_{s}": 18, f"knee_{s}": 5, f"hip_{o}": -12, f"knee_{o}": 10,
-                        f"sh_{o}": 18, f"sh_{s}": -18, "elb_l": 15, "elb_r": 15, "spine": 3},
+                        f"sh_{o}": 18 * arms, f"sh_{s}": -18 * arms, "elb_l": 15, "elb_r": 15,
+                        "spine": 3},
                        anchor=None, yaw=self._yaw(heading),
                        place=(("pelvis", tuple(pel)), ("left_ankle", tuple(both[0])),
                               ("right_ankle", tuple(both[1]))))
         self.steps.append(Step(land, dt, f"The {side} foot lands on its footstep and the weight "
                                "moves between both feet"))
         self.next_side = other
+
+    def _arm_swing(self, pelvis: np.ndarray) -> float:
+        """The share of a walk's arm swing at a step with the pelvis over ``pelvis``."""
+        near = self.keep_clear is not None and self.keep_clear.inside(pelvis, NEAR_OBJECT_M)
+        return NEAR_ARM_SWING if near else 1.0
 
     def foot_spot(self, side: str, centre: np.ndarray, heading: float, ground: float = 0.0,
                   half_gap: float = FOOT_HALF_GAP) -> np.ndarray:
@@ -573,15 +600,24 @@ def _reach(hint: TaskHint, w: Walker) -> None:
     point = np.array(hint.point)
     away = _flat(hint.approach if hint.approach is not None else w.centre() - point)
     h = heading_of(-away)
-    # the table from its edge nearest the object back by a square's side
     edge = hint.table_in if hint.table_in is not None else OBJECT_RADIUS
-    distance = max(REACH_STAND, edge + REACH_EDGE_CLEAR)
+    clear = REACH_EDGE_CLEAR
+    while clear > REACH_EDGE_CLEAR_MIN and reach_lean(edge + clear, float(point[1])) is None:
+        clear = max(REACH_EDGE_CLEAR_MIN, clear - 0.01)
+    distance = max(REACH_STAND, edge + clear)
     stand = point + distance * away + SHOULDER_SIDE * left_of(h)
-    table = Footprint(point + (edge - OBJECT_RADIUS) * away, away, (OBJECT_RADIUS,) * 2)
+    if hint.table_top is not None and hint.table_centre is not None:
+        along, across = hint.table_top
+        table = Footprint(np.array(hint.table_centre), away, (across / 2, along / 2))
+    else:  # a square of the table's edge nearest the object
+        table = Footprint(point + (edge - OBJECT_RADIUS) * away, away, (OBJECT_RADIUS,) * 2)
     way = route(w.path, stand, away, table)
+    w.keep_clear = table
     w.walk_to(stand, h, via=way[:-1])
+    w.keep_clear = None
+    need = reach_lean(distance, float(point[1]))
     lean = max(float(np.clip((1.2 - point[1]) * 60.0, 0.0, 35.0)),
-               reach_lean(distance, float(point[1])))
+               REACH_LEAN_MAX if need is None else need)
     shoulder = w.centre() + np.array([0.0, _SHOULDER_Y, 0.0]) - SHOULDER_SIDE * left_of(h)
     halfway = (shoulder + point) / 2 + np.array([0.0, 0.05, 0.0]) - 0.1 * forward_of(h)
     feet = (("left_ankle", tuple(w.feet["left"])), ("right_ankle", tuple(w.feet["right"])))
@@ -602,17 +638,18 @@ def _reach(hint: TaskHint, w: Walker) -> None:
                         0.5, "The right fingers stay on the target"))
 
 
-def reach_lean(forward: float, height: float) -> float:
+def reach_lean(forward: float, height: float) -> float | None:
     """The smallest forward lean of the torso (deg, in whole degrees, at most
     :data:`REACH_LEAN_MAX`) that brings the right shoulder of a body standing upright within
     :data:`REACH_ARM_SHARE` of the arm's length of a point ``forward`` m ahead of the shoulder
-    (horizontally) and ``height`` m above the ground (agent frame, y up)."""
+    (horizontally) and ``height`` m above the ground (agent frame, y up); None when no lean
+    up to the largest does."""
     for deg in range(int(REACH_LEAN_MAX) + 1):
         a = math.radians(deg)
         fwd, up = _SHOULDER_OVER_SPINE * math.sin(a), _SPINE_Y + _SHOULDER_OVER_SPINE * math.cos(a)
         if math.hypot(forward - fwd, up - height) <= REACH_ARM_SHARE * _ARM_M:
             return float(deg)
-    return REACH_LEAN_MAX
+    return None
 
 
 def _scoot(w: Walker, sitting: Posture, pelvis: np.ndarray, facing: np.ndarray,
