@@ -115,6 +115,26 @@ class KinematicModel:
         ends = (m.geom_pos[g] + axis, m.geom_pos[g] - axis)
         return max(ends, key=lambda e: float(np.linalg.norm(e))).copy(), float(m.geom_size[g, 0])
 
+    def sphere(self, joint: str) -> tuple[np.ndarray, float]:
+        """The sphere on ``joint``'s body (the head's): its centre in the body's own frame (m)
+        and its radius (m)."""
+        m = self.model
+        body = self.layout.body_ids[self.skeleton.index[joint]]
+        geoms = colliding_geoms(m)
+        spheres = [int(g) for g in geoms[m.geom_bodyid[geoms] == body]
+                   if m.geom_type[g] == mujoco.mjtGeom.mjGEOM_SPHERE]
+        if not spheres:
+            raise ValueError(f"the body of joint {joint!r} has no sphere")
+        return m.geom_pos[spheres[0]].copy(), float(m.geom_size[spheres[0], 0])
+
+    def body_point(self, joint: str, offset: np.ndarray, pose: Pose | None = None) -> np.ndarray:
+        """World position (m) of the point ``offset`` (m, in ``joint``'s body frame) for
+        ``pose`` (or the loaded one)."""
+        if pose is not None:
+            self.set_pose(pose)
+        body = self.layout.body_ids[self.skeleton.index[joint]]
+        return self.data.xpos[body] + self.data.xmat[body].reshape(3, 3) @ np.asarray(offset)
+
     def lowest_point(self, pose: Pose | None = None) -> float:
         """Lowest world z (metres) over all of the humanoid's geometry, exact for its
         capsules, spheres and boxes."""

@@ -76,3 +76,22 @@ def test_an_out_of_reach_target_is_given_up_in_tens_of_iterations_keeping_the_st
     assert abs(_knee(res.pose)["y"]) < 1.0  # straight, not hyper-extended
     assert np.degrees(res.pose.joint_angles("left_hip")["z"]) == pytest.approx(25.0, abs=1.0)
     assert res.iterations < 120
+
+
+def test_a_target_on_a_point_of_a_body_moves_that_point(ik):
+    """A fingertip target (the end of the fingers' capsule, in the fingers' own frame) puts
+    that point on the goal, not the fingers' joint, which ends the offset's length from it."""
+    offset, radius = ik.km.capsule_end("right_fingers")
+    assert 0.04 < np.linalg.norm(offset) < 0.1 and radius > 0.01
+    pose = Pose.standing()
+    fingers = SKELETON.index["right_fingers"]
+    goal = ik.km.joint_positions(pose)[fingers] + [0.25, 0.0, 0.3]  # forward and up
+    res = ik.solve(pose, [Target("right_fingers", goal, offset)],
+                   hinges_of(["right_shoulder", "right_elbow", "right_wrist"]))
+    assert res.residuals["right_fingers"] < 1e-3
+    ik.km.set_pose(res.pose)
+    body = ik.km.layout.body_ids[fingers]
+    tip = ik.km.data.xpos[body] + ik.km.data.xmat[body].reshape(3, 3) @ offset
+    assert np.linalg.norm(tip - goal) < 1e-3
+    joint = ik.km.joint_positions()[fingers]
+    assert np.linalg.norm(joint - goal) == pytest.approx(np.linalg.norm(offset), abs=1e-3)

@@ -156,6 +156,33 @@ def test_a_hand_resting_on_a_surface_is_planted_and_kept():
     assert np.linalg.norm(wrist - wrist[0], axis=1).max() <= 0.005
 
 
+def test_a_hand_under_a_table_top_is_left_where_it_is():
+    """A standing body's right hand hangs 2 cm under the top of a table beside it: the hand is
+    not in the top, so nothing moves. Asked of the top's height alone (as seen from above) the
+    hand reads 4 cm inside it, and the clean-up lifted the whole body."""
+    from freemotion.physics.scene import Scene
+
+    stand = interpolate_keyframes([Pose.standing(), Pose.standing()], [0.5])
+    km = shared_kinematics()
+    km.set_pose(stand.pose(0))
+    bodies = [km.layout.body_ids[SKELETON.index[j]] for j in ("right_wrist", "right_fingers")]
+    low = lowest_geom_point(km.model, km.data,
+                            np.flatnonzero(np.isin(km.model.geom_bodyid, bodies)))
+    hand = km.joint_positions()[SKELETON.index["right_fingers"]]
+    # a 0.4 m square top 4 cm thick whose inner edge is 5 cm inside the hand, the legs at
+    # its corners 0.15 m or more from the hand
+    table = {"kind": "table", "name": "t", "xy": [float(hand[0]), float(hand[1]) - 0.15],
+             "yaw_deg": 0.0, "dims": {"height": float(low) + 0.06, "width": 0.4, "depth": 0.4}}
+    scene = Scene.from_dict({"format": "freemotion.scene/1", "type": "objects",
+                             "params": {"objects": [table]}})
+    clean, report = clean_contacts(stand, scene.surface_under)
+    assert report.lifted_frames == 0
+    np.testing.assert_allclose(clean.root_pos, stand.root_pos, atol=1e-9)
+    np.testing.assert_allclose(clean.angles, stand.angles, atol=1e-9)
+    _, seen_from_above = clean_contacts(stand, lambda p: scene.height(p[:, :2]))
+    assert seen_from_above.lifted_frames > 0
+
+
 def test_a_lying_body_keeps_its_toes_up_feet_and_its_height():
     """A body lying on its back rests on its heels, toes up: such a foot is not planted (a
     planted foot is turned flat, which would turn it into the ground and lift the body)."""

@@ -232,3 +232,16 @@ def test_non_finite_numbers_and_bad_counts_are_refused_when_the_scene_is_made(ki
                                                                                message):
     with pytest.raises(SceneError, match=message):
         Scene(kind, params)
+
+
+def test_the_surface_under_a_point_skips_a_table_top_above_it():
+    """A point on or in a table's top rests on the top; one under the top (a hand beside the
+    table at the height of its legs) is over the floor, though the top covers it seen from
+    above (what :meth:`Scene.height` answers)."""
+    scene = Scene.from_dict({"format": "freemotion.scene/1", "type": "objects", "params": {
+        "objects": [{"kind": "table", "name": "t", "xy": [1.0, 0.0], "yaw_deg": 30.0,
+                     "dims": {"height": 0.8, "width": 0.6, "depth": 0.4}}]}})
+    xy = np.array([[1.0, 0.0]] * 3)
+    points = np.column_stack([xy, [0.9, 0.78, 0.7]])  # above, in (4 cm thick), under the top
+    np.testing.assert_allclose(scene.surface_under(points), [0.8, 0.8, 0.0], atol=1e-9)
+    np.testing.assert_allclose(scene.height(xy), 0.8, atol=1e-9)

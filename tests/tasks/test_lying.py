@@ -67,7 +67,9 @@ def test_the_planned_lie_rests_on_the_bed_and_stays_there_in_the_simulation():
             for part in parts:
                 assert dist[part] <= OVER_M, (text, part, dist[part])
     m = contact_metrics(clean, "head", case.meta["target"])
-    assert m["success"] and m["contact_error_m"] < 0.04, m
+    # the head's centre over the pillow point, its back on the pillow (the head's joint put
+    # over the point left its skin 3.7 cm from it)
+    assert m["success"] and m["contact_error_m"] < 0.025, m
 
     # Before lying back the body has scooted, seated, to near the bed's middle line (the head
     # target's line along the bed), in scoots of at most SCOOT_M, seated between them.

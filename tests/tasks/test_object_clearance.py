@@ -2,7 +2,10 @@
 collision geometry on the cleaned clip that the tracker is given: sitting down onto a high
 bed's edge the thighs pass over the edge (they cut 5-6 cm through it, and the tracked body
 caught on it), and reaching over a table the body stands clear of it (the thighs were 17 cm
-inside the table top)."""
+inside the table top), walks up to it without its hands or thighs cutting into its top (3–7
+cm over the last steps), and ends standing on the floor with the fingertip on the object (the
+fingers' joint put on it pushed the fingers into the object, and the clean-up lifted the body
+3–5 cm off the floor to clear them)."""
 
 from __future__ import annotations
 
@@ -10,6 +13,7 @@ import mujoco
 import numpy as np
 
 from freemotion.agents.builtin import BuiltinPlanner
+from freemotion.body.kinematics import KinematicModel, colliding_geoms, geom_lowest_z
 from freemotion.body.pose import Pose
 from freemotion.body.skeleton import SKELETON
 from freemotion.motion.clip import Clip
@@ -18,6 +22,7 @@ from freemotion.motion.interpolate import interpolate_keyframes
 from freemotion.physics.scene import Scene
 from freemotion.physics.sim import Simulation
 from freemotion.tasks.hsi import hsi_cases
+from freemotion.tasks.metrics import contact_metrics
 
 #: How deep (m) a body part may be inside an object: soft contact and the clean-up's tolerance.
 DEPTH_M = 0.01
@@ -70,3 +75,26 @@ def test_reaching_over_a_table_the_body_stands_clear_of_it():
         start = clip.meta["keyframe_frames"][touch]
         depth = max(_deepest(sim, clip.pose(f), body) for f in range(start, clip.num_frames))
         assert depth <= DEPTH_M, (case.name, depth)
+
+
+def test_walking_up_to_a_table_and_reaching_nothing_cuts_into_it():
+    for case in hsi_cases("reach", 3):
+        clip, _ = _planned(case)
+        sim = Simulation(Scene.from_dict(case.scene))
+        depth = max(_deepest(sim, clip.pose(f), set(SKELETON.names))
+                    for f in range(clip.num_frames))
+        assert depth <= 2 * DEPTH_M, (case.name, depth)
+
+
+def test_the_reach_ends_standing_on_the_floor_with_the_fingertip_on_the_object():
+    km = KinematicModel()
+    feet = [km.layout.body_ids[SKELETON.index[j]]
+            for j in ("left_ankle", "right_ankle", "left_toes", "right_toes")]
+    geoms = colliding_geoms(km.model)
+    soles = geoms[np.isin(km.model.geom_bodyid[geoms], feet)]
+    for case in hsi_cases("reach", 3):
+        clip, _ = _planned(case)
+        km.set_pose(clip.pose(clip.num_frames - 1))
+        assert float(geom_lowest_z(km.model, km.data, soles).min()) <= 0.003, case.name
+        m = contact_metrics(clip, "right_fingers", case.meta["target"], km)
+        assert m["contact_error_m"] <= 0.002, (case.name, m)

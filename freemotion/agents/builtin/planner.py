@@ -19,7 +19,7 @@ It answers the two agents' prompts the way a multimodal model would, in their te
   current joint coordinates *from the prompt text* (the first turn, then each feedback), and
   answers one command toward the targets (joint movements down the chain, an end-effector
   movement when a joint cannot get there or a hand is not yet within
-  :data:`HAND_TOLERANCE_M`, pelvis movement with the planted feet as support points), or
+  :data:`FINE_TOLERANCE_M`, pelvis movement with the planted feet as support points), or
   "Done" once every target is within :data:`TOLERANCE_M`.
 
 With a task text in the designer prompt ("Requirement of the task: …": a contact pair or
@@ -82,12 +82,13 @@ def _vec3(v: np.ndarray, digits: int) -> tuple[float, float, float]:
 PICTURE_PX = 96
 #: A target counts as reached within this distance (metres) …
 TOLERANCE_M = 0.02
-#: … a hand's (the arm's end effector, what reaches and touches) within this one, by an
-#: end-effector movement once the joints are within :data:`TOLERANCE_M`: the fingers' joint
-#: left 2 cm off put the fingertip 1.0–1.1 cm from a reached object. (The feet are placed on
-#: the ground by the contact clean-up.)
-HAND_TOLERANCE_M = 0.005
-HAND_JOINTS = ("_wrist", "_fingers")
+#: … these joints' within this one: a hand's wrist and fingers (what reaches and touches: the
+#: fingers' joint left 2 cm off put the fingertip 1.0–1.5 cm from a reached object; an
+#: arm's end-effector movement then brings the fingers there) and the upper chest, on which
+#: the neck and head ride (9 mm off there put the neck 4.7 cm and the head 3.6 cm from their
+#: places lying on a bed). (The feet are placed on the ground by the contact clean-up.)
+FINE_TOLERANCE_M = 0.005
+FINE_JOINTS = ("left_wrist", "left_fingers", "right_wrist", "right_fingers", "upper_chest")
 #: Joint movements tried per joint before moving on.
 TRIES_PER_JOINT = 2
 #: An ankle below this height (m) is planted: a support point of the pelvis command, unless
@@ -453,7 +454,7 @@ class BuiltinPlanner(ChatModel):
         rollable = next((c.choices for c in part_commands(part) if c.kind == "joint_roll"), ())
         for i, joint in enumerate(chain):
             error = targets[joint] - current[joint]
-            if np.linalg.norm(error) <= (HAND_TOLERANCE_M if joint.endswith(HAND_JOINTS)
+            if np.linalg.norm(error) <= (FINE_TOLERANCE_M if joint in FINE_JOINTS
                                          else TOLERANCE_M):
                 continue
             if i >= 1 and tried.count(joint) >= 1 and not rolled and part != "torso":
@@ -467,7 +468,7 @@ class BuiltinPlanner(ChatModel):
         for effector in effectors:
             if effector in targets and not used_effector:
                 error = targets[effector] - current[effector]
-                tolerance = HAND_TOLERANCE_M if part.endswith("_arm") else TOLERANCE_M
+                tolerance = FINE_TOLERANCE_M if effector in FINE_JOINTS else TOLERANCE_M
                 if np.linalg.norm(error) > tolerance:
                     return EndEffectorMovement(effector, _vec3(error, 3))
         return None

@@ -13,10 +13,10 @@ a pose the commands can reach). Feet are set level (pitched by ``ankle_*``, toes
 unless ``feet_follow`` is set.
 
 Scene tasks (stepping stones, human-scene contacts) add ``place``: absolute targets in the agent
-frame for named joints. ``pelvis`` or ``head`` moves the whole body there (the pelvis wins when
-both are given); ``left_ankle``/``right_ankle`` and ``right_fingers``/``left_fingers`` (or a
-fingertip, :data:`TIP_PLACED`) are then reached by position IK on the limb (hip and knee;
-shoulder, elbow and wrist), the feet kept level.
+frame for named joints. ``pelvis`` or ``head`` (or the head's centre, :data:`BODY_POINTS`)
+moves the whole body there (the pelvis wins when both are given); ``left_ankle``/``right_ankle``
+and ``right_fingers``/``left_fingers`` (or a fingertip, :data:`BODY_POINTS`) are then reached by
+position IK on the limb (hip and knee; shoulder, elbow and wrist), the feet kept level.
 """
 
 from __future__ import annotations
@@ -27,14 +27,21 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from freemotion.body.frames import GRAVITY, agent_to_mj, quat_xyzw_to_wxyz, rotmat_agent_to_mj
+from freemotion.body.frames import (
+    GRAVITY,
+    agent_to_mj,
+    mj_to_agent,
+    quat_xyzw_to_wxyz,
+    rotmat_agent_to_mj,
+)
 from freemotion.body.ik import PositionIK, Target, hinges_of
 from freemotion.body.kinematics import KinematicModel
 from freemotion.body.pose import HINGE_HI, HINGE_LO, Pose
 from freemotion.body.skeleton import SKELETON
 
-#: Joints ``Posture.place`` can put the whole body at (first given wins).
-ROOT_PLACED = ("pelvis", "head")
+#: Joints (or body points, :data:`BODY_POINTS`) ``Posture.place`` can put the whole body at
+#: (first given wins).
+ROOT_PLACED = ("pelvis", "head", "head_centre")
 #: Limb end joints ``Posture.place`` reaches by IK, with the joints whose hinges move.
 LIMB_PLACED: dict[str, tuple[str, ...]] = {
     "left_ankle": ("left_hip", "left_knee"),
@@ -44,12 +51,16 @@ LIMB_PLACED: dict[str, tuple[str, ...]] = {
     "left_fingertip": ("left_shoulder", "left_elbow", "left_wrist"),
     "right_fingertip": ("right_shoulder", "right_elbow", "right_wrist"),
 }
-#: Placed points that are not a joint's origin: a fingertip is the centre of the end sphere of
-#: the fingers' capsule (:meth:`~freemotion.body.kinematics.KinematicModel.capsule_end`), so
-#: a hand touching a point from above is placed one capsule radius over it (the fingers'
-#: joint on the point put the fingers into the object under it).
-TIP_PLACED: dict[str, str] = {"left_fingertip": "left_fingers",
-                              "right_fingertip": "right_fingers"}
+#: Placed points that are not a joint's origin: the joint whose body carries each, and which
+#: point. A fingertip is the centre of the end sphere of the fingers' capsule
+#: (:meth:`~freemotion.body.kinematics.KinematicModel.capsule_end`): a hand touching a point
+#: from above is placed one capsule radius over it (the fingers' joint on the point put the
+#: fingers into the object under it). The head's centre is its sphere's
+#: (:meth:`~freemotion.body.kinematics.KinematicModel.sphere`): a head resting on a point has
+#: it under that centre (the head's joint is 7 cm from it, toward the crown).
+BODY_POINTS: dict[str, tuple[str, str]] = {"left_fingertip": ("left_fingers", "tip"),
+                                           "right_fingertip": ("right_fingers", "tip"),
+                                           "head_centre": ("head", "centre")}
 
 #: Posture angles (degrees) and what positive values mean.
 PARAMS: dict[str, str] = {
@@ -214,14 +225,15 @@ class PostureBuilder:
         targets = {j: np.asarray(p, dtype=float) for j, p in posture.place}
         root = next((j for j in ROOT_PLACED if j in targets), None)
         if root is not None:
-            have = self.km.joint_positions_agent(pose)[SKELETON.index[root]]
+            body, offset = self._point(root)
+            have = mj_to_agent(self.km.body_point(body, np.zeros(3) if offset is None
+                                                  else offset, pose))
             delta = targets[root] - have
             pose.root_pos += agent_to_mj(np.where(np.isnan(delta), 0.0, delta))  # NaN: keep
         for joint, chain in LIMB_PLACED.items():
             if joint not in targets:
                 continue
-            body = TIP_PLACED.get(joint, joint)
-            offset = self.km.capsule_end(body)[0] if joint in TIP_PLACED else None
+            body, offset = self._point(joint)
             result = self.ik.solve(pose, [Target(body, agent_to_mj(targets[joint]), offset)],
                                    hinges_of(chain))
             pose.angles[:] = result.pose.angles
@@ -229,6 +241,14 @@ class PostureBuilder:
                 side = joint.split("_")[0]
                 self._set_world(pose, joint, _axis_rot(lateral, -posture.get(
                     f"ankle_{side[0]}")) @ level)
+
+    def _point(self, name: str) -> tuple[str, np.ndarray | None]:
+        """The joint whose body carries placed point ``name`` and the point in that body's
+        frame (m; None: the joint's origin)."""
+        if name not in BODY_POINTS:
+            return name, None
+        joint, which = BODY_POINTS[name]
+        return joint, (self.km.capsule_end(joint) if which == "tip" else self.km.sphere(joint))[0]
 
     def _bend_elbow(self, pose: Pose, side: str, deg: float, forward: np.ndarray,
                     up: np.ndarray) -> None:

@@ -747,7 +747,8 @@ def _lie(hint: TaskHint, w: Walker) -> None:
     _scoot(w, sitting, seated, toward, -side, half_w - EDGE_IN - SCOOT_KEEP, top)
     lie = Posture({"sh_l": 5, "sh_r": 5, "hip_l": 3, "hip_r": 3, "spine": 24, "chest": -10,
                    "neck": -35}, anchor=None, pitch=-88.0, feet_follow=True, lift=top,
-                  place=(("head", (float(head[0]), float("nan"), float(head[2]))),), exact=True)
+                  place=(("head_centre", (float(head[0]), float("nan"), float(head[2]))),),
+                  exact=True)
     w.steps.append(Step(lie, 1.2, "The pelvis tilts 88 degrees backward: the humanoid lies "
                         "back on the bed, upper back and head on the pillow, legs straight"))
     # The tilt sentence is read as a rotation from the current posture: said once only.
