@@ -97,18 +97,22 @@ class KinematicModel:
         """World position of a site (a joint or an end site such as ``left_toes_tip``)."""
         return self.data.site(name).xpos.copy()
 
+    def _geom_on(self, joint: str, kind: mujoco.mjtGeom) -> int:
+        """The first colliding geom of type ``kind`` on ``joint``'s body."""
+        m = self.model
+        body = self.layout.body_ids[self.skeleton.index[joint]]
+        geoms = colliding_geoms(m)
+        found = [int(g) for g in geoms[m.geom_bodyid[geoms] == body] if m.geom_type[g] == kind]
+        if not found:
+            raise ValueError(f"the body of joint {joint!r} has no {kind.name[7:].lower()}")
+        return found[0]
+
     def capsule_end(self, joint: str) -> tuple[np.ndarray, float]:
         """The far end of the capsule on ``joint``'s body (the end away from the joint: a
         fingertip): its end sphere's centre in the body's own frame (m) and its radius (m).
         The skin there is one radius beyond the centre."""
         m = self.model
-        body = self.layout.body_ids[self.skeleton.index[joint]]
-        geoms = colliding_geoms(m)
-        capsules = [int(g) for g in geoms[m.geom_bodyid[geoms] == body]
-                    if m.geom_type[g] == mujoco.mjtGeom.mjGEOM_CAPSULE]
-        if not capsules:
-            raise ValueError(f"the body of joint {joint!r} has no capsule")
-        g = capsules[0]
+        g = self._geom_on(joint, mujoco.mjtGeom.mjGEOM_CAPSULE)
         rot = np.zeros(9)
         mujoco.mju_quat2Mat(rot, m.geom_quat[g])
         axis = rot.reshape(3, 3)[:, 2] * m.geom_size[g, 1]
@@ -118,14 +122,8 @@ class KinematicModel:
     def sphere(self, joint: str) -> tuple[np.ndarray, float]:
         """The sphere on ``joint``'s body (the head's): its centre in the body's own frame (m)
         and its radius (m)."""
-        m = self.model
-        body = self.layout.body_ids[self.skeleton.index[joint]]
-        geoms = colliding_geoms(m)
-        spheres = [int(g) for g in geoms[m.geom_bodyid[geoms] == body]
-                   if m.geom_type[g] == mujoco.mjtGeom.mjGEOM_SPHERE]
-        if not spheres:
-            raise ValueError(f"the body of joint {joint!r} has no sphere")
-        return m.geom_pos[spheres[0]].copy(), float(m.geom_size[spheres[0], 0])
+        g = self._geom_on(joint, mujoco.mjtGeom.mjGEOM_SPHERE)
+        return self.model.geom_pos[g].copy(), float(self.model.geom_size[g, 0])
 
     def body_point(self, joint: str, offset: np.ndarray, pose: Pose | None = None) -> np.ndarray:
         """World position (m) of the point ``offset`` (m, in ``joint``'s body frame) for
