@@ -214,14 +214,13 @@ def test_a_run_killed_in_each_stage_in_turn_resumes_to_the_same_folder_asking_no
 
 
 #: Killed while the designer waits for keyframe 2, the resumed process renders the pose of
-#: keyframe 1 as its first picture, where the killed one had rendered other poses before it:
-#: in a scene the renderer's picture of a pose depends on what it drew before (~8 % of the
-#: pixels before the renderer owned the floor, still a few pixels after), so the request
-#: carries another picture and every later one too. That is
-#: issue 17 defect 7 (render/, another branch); this test passes once renders are
-#: bit-identical, and then strict xfail fails: remove the mark.
-@pytest.mark.xfail(strict=True,
-                   reason="issue 17 defect 7: a scene render depends on the renderer's history")
+#: keyframe 1 as its first picture, where the killed one had rendered other poses before it.
+#: In a scene the renderer's picture of a pose can depend on what it drew before (issue 17
+#: defect 7, render/: a few pixels); until session 16 this run's pictures did, so the request
+#: carried another picture and the test was a strict xfail. Since the builtin animator
+#: brings the hands and the upper chest within 5 mm, the poses of this run render the same
+#: after either history (the old code still fails here: 85b29db), and the test asserts what
+#: it says. Should the history show in these pictures again, this fails: see that defect.
 def test_a_run_killed_while_a_request_is_in_flight_sends_only_that_request_again(
         server, env, uninterrupted, tmp_path):
     whole, asked = uninterrupted
