@@ -138,11 +138,13 @@ class _Problem:
     scale: np.ndarray
     bodies: list[int]
     goal: np.ndarray
-    offsets: np.ndarray  # (targets, 3) each target point in its body's frame (m)
+    offsets: np.ndarray | None  # (targets, 3) each point in its body's frame (m); None: origins
     min_damping: float = 1e-6
 
     def points(self, data: mujoco.MjData) -> np.ndarray:
         """(targets, 3) the target points where ``data`` has them (MuJoCo world, m)."""
+        if self.offsets is None:  # the bodies' origins (every solve but a fingertip's)
+            return data.xpos[self.bodies]
         rot = data.xmat[self.bodies].reshape(-1, 3, 3)
         return data.xpos[self.bodies] + np.einsum("tij,tj->ti", rot, self.offsets)
 
@@ -351,6 +353,7 @@ class PositionIK:
         pb = _Problem(work, rows, cols, lo, hi, self._jnt[rows, cols], scale,
                       [self._body[SKELETON.index[t.joint]] for t in targets],
                       np.stack([np.asarray(t.position, dtype=float) for t in targets]),
+                      None if all(t.offset is None for t in targets) else
                       np.stack([np.zeros(3) if t.offset is None
                                 else np.asarray(t.offset, dtype=float) for t in targets]),
                       RELAX_WEIGHT if self.range_scaled else 1e-6)

@@ -454,8 +454,7 @@ class BuiltinPlanner(ChatModel):
         rollable = next((c.choices for c in part_commands(part) if c.kind == "joint_roll"), ())
         for i, joint in enumerate(chain):
             error = targets[joint] - current[joint]
-            if np.linalg.norm(error) <= (FINE_TOLERANCE_M if joint in FINE_JOINTS
-                                         else TOLERANCE_M):
+            if np.linalg.norm(error) <= _tolerance(joint):
                 continue
             if i >= 1 and tried.count(joint) >= 1 and not rolled and part != "torso":
                 roll = self._twist(chain[i - 1], joint, current, targets[joint], rollable)
@@ -468,8 +467,7 @@ class BuiltinPlanner(ChatModel):
         for effector in effectors:
             if effector in targets and not used_effector:
                 error = targets[effector] - current[effector]
-                tolerance = FINE_TOLERANCE_M if effector in FINE_JOINTS else TOLERANCE_M
-                if np.linalg.norm(error) > tolerance:
+                if np.linalg.norm(error) > _tolerance(effector):
                     return EndEffectorMovement(effector, _vec3(error, 3))
         return None
 
@@ -494,6 +492,11 @@ class BuiltinPlanner(ChatModel):
 
 
 @lru_cache(maxsize=2)
+def _tolerance(joint: str) -> float:
+    """How close (m) the animator brings ``joint`` to its target (:data:`FINE_JOINTS`)."""
+    return FINE_TOLERANCE_M if joint in FINE_JOINTS else TOLERANCE_M
+
+
 def _leg_length(side: str) -> float:
     """Hip to ankle of the straight standing leg (m)."""
     rest = SKELETON.rest_agent

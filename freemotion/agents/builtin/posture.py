@@ -48,8 +48,6 @@ LIMB_PLACED: dict[str, tuple[str, ...]] = {
     "right_ankle": ("right_hip", "right_knee"),
     "left_fingers": ("left_shoulder", "left_elbow", "left_wrist"),
     "right_fingers": ("right_shoulder", "right_elbow", "right_wrist"),
-    "left_fingertip": ("left_shoulder", "left_elbow", "left_wrist"),
-    "right_fingertip": ("right_shoulder", "right_elbow", "right_wrist"),
 }
 #: Placed points that are not a joint's origin: the joint whose body carries each, and which
 #: point. A fingertip is the centre of the end sphere of the fingers' capsule
@@ -61,6 +59,8 @@ LIMB_PLACED: dict[str, tuple[str, ...]] = {
 BODY_POINTS: dict[str, tuple[str, str]] = {"left_fingertip": ("left_fingers", "tip"),
                                            "right_fingertip": ("right_fingers", "tip"),
                                            "head_centre": ("head", "centre")}
+#: … a body point on a limb is reached by its joint's chain.
+LIMB_PLACED.update({p: LIMB_PLACED[j] for p, (j, _) in BODY_POINTS.items() if j in LIMB_PLACED})
 
 #: Posture angles (degrees) and what positive values mean.
 PARAMS: dict[str, str] = {
@@ -159,6 +159,9 @@ class PostureBuilder:
     def __init__(self, km: KinematicModel | None = None):
         self.km = km or KinematicModel()
         self.ik = PositionIK(self.km)
+        #: each body point's offset in its joint's body frame (m), read from the model once
+        self._offsets = {name: (self.km.capsule_end(j) if which == "tip" else self.km.sphere(j))[0]
+                         for name, (j, which) in BODY_POINTS.items()}
 
     def _set_world(self, pose: Pose, joint: str, world: np.ndarray) -> None:
         rots = self.km.body_rotations(pose)
@@ -247,8 +250,7 @@ class PostureBuilder:
         frame (m; None: the joint's origin)."""
         if name not in BODY_POINTS:
             return name, None
-        joint, which = BODY_POINTS[name]
-        return joint, (self.km.capsule_end(joint) if which == "tip" else self.km.sphere(joint))[0]
+        return BODY_POINTS[name][0], self._offsets[name]
 
     def _bend_elbow(self, pose: Pose, side: str, deg: float, forward: np.ndarray,
                     up: np.ndarray) -> None:
